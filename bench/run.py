@@ -190,7 +190,8 @@ def pareto(out, sizes, nngb):
         for scheme in SCHEMES:
             res = run.run(tube, scheme, [0.2], f"{out}/pareto/{n_left}/{scheme.replace('/', '_')}",
                           options=run.Options(nngb=nngb))
-            snap, t = res.snapshots[-1], res.thermo["time"][-1]
+            snap = res.snapshots[-1]
+            t = snap["time"]
             x = snap["x"]
             sol = analysis.sod_tube_exact(x, t, tube.meta)
             p = run.pressure(snap, tube)

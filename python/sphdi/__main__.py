@@ -104,24 +104,30 @@ def write_scene(name, n, output, dimension=None, lattice_kind="glass", scripts=F
 
 
 def print_metrics(name, n, dumps, t=None, dimension=None, lattice_kind="glass"):
-    """Print the validation metrics of dump files of the scene ``name``."""
+    """Print the validation metrics of the snapshots in dump files of the scene
+    ``name``, in time order (each snapshot's ITEM: TIME, else ``t`` or the scene's
+    last output time)."""
     from . import lammps_data, validate
 
     scene, times = build_scene(name, n, dimension, lattice_kind)
-    snaps = [lammps_data.read_dump(d)[0] for d in dumps]
+    snaps = [dict(s, file=d) for d in dumps for s in lammps_data.read_dump(d)]
+    for s in snaps:
+        if s["time"] is None:
+            s["time"] = times[-1] if t is None else t
+    snaps.sort(key=lambda s: s["time"])
+    labels = [f"{s['file']} (t={s['time']:g})" for s in snaps]
     if name == "sod":
-        t = times[-1] if t is None else t
-        for d, s in zip(dumps, snaps):
-            m = validate.sod_metrics(scene, s, t)
-            print(f"{d}: t={t:g} L1(rho)={m['l1_rho']:.4f} L1(P)={m['l1_p']:.4f} L1(vx)={m['l1_vx']:.4f} "
+        for label, s in zip(labels, snaps):
+            m = validate.sod_metrics(scene, s, s["time"])
+            print(f"{label}: L1(rho)={m['l1_rho']:.4f} L1(P)={m['l1_p']:.4f} L1(vx)={m['l1_vx']:.4f} "
                   f"blip={m['blip']:.3f} P_plateau={m['rarefaction_plateau']:.3f} (exact {m['p_star']:.3f})")
     elif name in ("kh", "kh-slab", "kh-cube", "mcnally"):
-        for d, M in zip(dumps, validate.kh_amplitudes(scene, snaps)):
-            print(f"{d}: M={M:.5f}")
+        for label, M in zip(labels, validate.kh_amplitudes(scene, snaps)):
+            print(f"{label}: M={M:.5f}")
     elif name in ("square", "square-3d"):
-        for d, s in zip(dumps[1:], snaps[1:]):
+        for label, s in zip(labels[1:], snaps[1:]):
             m = validate.square_metrics_nd(scene, snaps[0], s)
-            print(f"{d}: " + " ".join(f"{k}={v:.4g}" for k, v in m.items()))
+            print(f"{label}: " + " ".join(f"{k}={v:.4g}" for k, v in m.items()))
     else:
         raise ValueError(f"no metrics for scene {name!r}")
 

@@ -84,7 +84,7 @@ def run_case(scene, scheme, times, workdir, options=None, fix_h_extra="", timest
     os.makedirs(workdir, exist_ok=True)
     lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
     script = case_script(scene, scheme, times, options, fix_h_extra, timestep, dtmax, pair_extra)
-    return _execute(script, workdir, nprocs, timeout, len(times))
+    return _execute(script, workdir, nprocs, timeout, times)
 
 
 def finite(snapshot, keys=("x", "y", "z", "vx", "vy", "vz", "c_rho", "c_e")):
@@ -642,7 +642,7 @@ def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timest
     os.makedirs(workdir, exist_ok=True)
     lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
     script = steps_script(scene, scheme, steps, options, pair_extra, timestep, thermo_every, fix_h_extra)
-    return _execute(script, workdir, 1, timeout, 1)
+    return _execute(script, workdir, 1, timeout, None)
 
 
 # with REUSE set (python -m sphdi.extremes --reuse), a run directory whose in.run is
@@ -677,8 +677,9 @@ def _finished_before(script, workdir):
     return None
 
 
-def _execute(script, workdir, nprocs, timeout, n_outputs):
-    """Run ``script`` with the venv's lmp in ``workdir``; collect what it wrote."""
+def _execute(script, workdir, nprocs, timeout, times):
+    """Run ``script`` with the venv's lmp in ``workdir``; collect what it wrote: the
+    snapshots at t = 0 and at ``times``, or (``times`` None) dump.0 and dump.1."""
     earlier = _finished_before(script, workdir) if REUSE else None
     if earlier is not None:
         rc, wall, out = earlier
@@ -704,12 +705,11 @@ def _execute(script, workdir, nprocs, timeout, n_outputs):
     log = open(log_path).read() if os.path.exists(log_path) else ""
     errors = [line.strip() for line in (log + "\n" + out).splitlines() if line.lstrip().startswith("ERROR")]
     warnings = sorted({line.strip() for line in log.splitlines() if line.lstrip().startswith("WARNING")})
-    snapshots = []
-    for k in range(n_outputs + 1):
-        path = os.path.join(workdir, f"dump.{k}")
-        if not os.path.exists(path):
-            break
-        snapshots.append(lammps_data.read_dump(path)[0])
+    snapshots = [lammps_data.read_dump(os.path.join(workdir, name))[0]
+                 for name in ("dump.0", "dump.1") if os.path.exists(os.path.join(workdir, name))]
+    if times is not None:  # a run that stopped early has the snapshots it wrote
+        snapshots = snapshots[:1] + run._snapshots_at(workdir, times, strict=False)
+    n_outputs = 1 if times is None else len(times)
     thermo = run._parse_thermo(log)
     steps = int(thermo["step"][-1]) if thermo else 0
     ok = rc == 0 and not errors and len(snapshots) == n_outputs + 1

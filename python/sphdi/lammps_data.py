@@ -114,19 +114,20 @@ def read_dump(path):
     """
     with _open_text(path) as f:
         lines = f.read().splitlines()
-    snapshots, i, snap = [], 0, None
+    snapshots, i, snap, time = [], 0, None, None
     while i < len(lines):
         line = lines[i].strip()
         i += 1
         if not line.startswith("ITEM:"):
             continue
         item = line[5:].strip()
-        if item == "TIMESTEP":
-            snap = {"timestep": int(lines[i].split()[0]), "time": None}
-            snapshots.append(snap)
+        if item == "TIME":  # LAMMPS writes it before TIMESTEP
+            time = float(lines[i].split()[0])
             i += 1
-        elif item == "TIME":
-            snap["time"] = float(lines[i].split()[0])
+        elif item == "TIMESTEP":
+            snap = {"timestep": int(lines[i].split()[0]), "time": time}
+            snapshots.append(snap)
+            time = None
             i += 1
         elif item == "NUMBER OF ATOMS":
             snap["natoms"] = int(lines[i].split()[0])

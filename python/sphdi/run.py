@@ -9,11 +9,13 @@ can read it and rerun it by hand (``lmp -in in.run``). Schemes:
                     one kernel cutoff per type pair, a fixed time step.
 """
 import dataclasses
+import math
 import os
 import re
 import subprocess
 import sys
 import time
+from fractions import Fraction
 
 import numpy as np
 
@@ -136,34 +138,53 @@ thermo {options.thermo_every}
 neigh_modify every 1 delay 0 check yes
 """
     columns = "id type x y z vx vy vz c_rho c_e"
-    text += f"run 0 post no\nwrite_dump all custom dump.0 {columns} modify format float %.10g\n"
-    for k, t_out in enumerate(times, start=1):
-        text += f"""fix stop all halt 1 v_t >= {_num(t_out)} error continue
+    text += f"run 0 post no\nwrite_dump all custom dump.0 {columns} modify format float %.10g time yes\n"
+    # one continuous run: fix disph/dt (pair disph) ends a step on every multiple of
+    # the dump interval, so each snapshot is at its time exactly (sph/idealgas, with a
+    # fixed step, dumps on the first step at or after it: the dump's TIME says when);
+    # fix halt ends it after the last output time, the run 0 logs the final thermo row
+    if not times:
+        return text
+    t_end = max(times)
+    text += f"""dump snap all custom 1 dump.t.* {columns}
+dump_modify snap every/time {_num(output_interval(times))} time yes format float %.10g
+fix stop all halt 1 v_t >= {_num(t_end * (1 - 1e-12))} error continue
 run 100000000
-unfix stop
+undump snap
 run 0 post no
-write_dump all custom dump.{k} {columns} modify format float %.10g
 """
     return text
 
 
+def output_interval(times):
+    """The largest interval of which every output time is a multiple (to 1e-9)."""
+    fractions = [Fraction(t).limit_denominator(10 ** 9) for t in times]
+    if any(f <= 0 or abs(float(f) - t) > 1e-9 * t for f, t in zip(fractions, times)):
+        raise ValueError(f"output times must be positive and rational to 1e-9, got {times}")
+    common = math.lcm(*(f.denominator for f in fractions))
+    return math.gcd(*(int(f * common) for f in fractions)) / common
+
+
 def _parse_thermo(log_text):
-    """The thermo columns of every run segment of a LAMMPS log, concatenated."""
+    """The thermo columns of every run of a LAMMPS log, concatenated.  A run's
+    block ends at its "Loop time" line; lines inside it that are not a row of
+    numbers (warnings, fix halt's message) are skipped."""
+    names = ["step", "time", "dt", "ke", "ethermal", "etotal"]
     rows, inside = [], False
     for line in log_text.splitlines():
         words = line.split()
         if words[:2] == ["Step", "v_t"]:
             inside = True
-            continue
-        if inside:
+        elif words[:2] == ["Loop", "time"]:
+            inside = False
+        elif inside and len(words) == len(names):
             try:
                 rows.append([float(w) for w in words])
             except ValueError:
-                inside = False
+                pass
     if not rows:
         return {}
-    data = np.array([r for r in rows if len(r) == 6])
-    names = ["step", "time", "dt", "ke", "ethermal", "etotal"]
+    data = np.array(rows)
     return {n: data[:, k] for k, n in enumerate(names)}
 
 
@@ -171,6 +192,9 @@ def run(scene, scheme, times, workdir, nprocs=1, options=None):
     """Run and read back. nprocs = 1 runs in this process (the lammps module);
     nprocs > 1 runs `mpirun -np nprocs lmp` in workdir."""
     os.makedirs(workdir, exist_ok=True)
+    for name in os.listdir(workdir):
+        if name.startswith("dump."):  # a previous run's snapshots
+            os.remove(os.path.join(workdir, name))
     lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
     script = input_script(scene, scheme, times, "scene.data", options)
     with open(os.path.join(workdir, "in.run"), "w") as fh:
@@ -192,14 +216,39 @@ def run(scene, scheme, times, workdir, nprocs=1, options=None):
         cmd = [os.path.join(binary, "mpirun"), "-np", str(nprocs), os.path.join(binary, "lmp"),
                "-in", "in.run", "-log", "log.lammps", "-nocite", "-screen", "none"]
         subprocess.run(cmd, cwd=workdir, check=True)
-    wall = time.perf_counter() - start
+    return read_back(workdir, scheme, times, time.perf_counter() - start)
+
+
+def read_back(workdir, scheme, times, wall):
+    """The Result of the run in ``workdir``: thermo from its log, the snapshot at
+    t = 0 and the first one at or after each output time."""
     with open(os.path.join(workdir, "log.lammps")) as fh:
-        log = fh.read()
-    thermo = _parse_thermo(log)
-    snapshots = [lammps_data.read_dump(os.path.join(workdir, f"dump.{k}"))[0]
-                 for k in range(len(times) + 1)]
+        thermo = _parse_thermo(fh.read())
+    snapshots = [dict(lammps_data.read_dump(os.path.join(workdir, "dump.0"))[0], file="dump.0")]
+    snapshots += _snapshots_at(workdir, times)
     steps = int(thermo["step"][-1]) if thermo else 0
     return Result(scheme, snapshots, thermo, wall, steps, workdir)
+
+
+def _snapshots_at(workdir, times, strict=True):
+    """The first snapshot of the time dumps (dump.t.<step>) at or after each output
+    time; each carries the name of its file under "file".  A missing time is an
+    error, or (strict False) ends the list."""
+    dumped = []
+    for name in os.listdir(workdir):
+        if name.startswith("dump.t."):
+            for snap in lammps_data.read_dump(os.path.join(workdir, name)):
+                dumped.append(dict(snap, file=name))
+    dumped.sort(key=lambda snap: snap["time"])
+    out = []
+    for t in times:
+        later = [snap for snap in dumped if snap["time"] >= t * (1 - 1e-9)]
+        if not later and not strict:
+            break
+        if not later:
+            raise RuntimeError(f"{workdir}: no snapshot at time {t} (the run stopped early?)")
+        out.append(later[0])
+    return out
 
 
 def pressure(snapshot, scene):

@@ -143,12 +143,9 @@ def _reuse(scene, scheme, times, workdir, options):
             return None
         with open(meta_path) as fh:
             meta = json.load(fh)
-        with open(os.path.join(workdir, "log.lammps")) as fh:
-            thermo = run._parse_thermo(fh.read())
-        snaps = [lammps_data.read_dump(os.path.join(workdir, f"dump.{k}"))[0] for k in range(len(times) + 1)]
-    except (OSError, ValueError, IndexError, KeyError):
+        return run.read_back(workdir, scheme, times, meta["wall"])
+    except (OSError, ValueError, IndexError, KeyError, RuntimeError):
         return None
-    return run.Result(scheme, snaps, thermo, meta["wall"], meta["steps"], workdir)
 
 
 def _run(scene, scheme, times, workdir, nprocs, options, log=print):
@@ -179,13 +176,13 @@ def _failed_record(test, variant, scene, scheme, n, options, error):
     return rec
 
 
-def _prune_dumps(workdir, count, keep):
-    """Delete the dumps dump.k of a run directory that no figure needs."""
-    for k in range(count):
-        if k not in keep:
-            path = os.path.join(workdir, f"dump.{k}")
-            if os.path.exists(path):
-                os.remove(path)
+def _prune_dumps(res, keep):
+    """Delete the dump files of a run that hold no snapshot a figure needs
+    (``keep``: indices into res.snapshots)."""
+    needed = {res.snapshots[i]["file"] for i in keep}
+    for name in os.listdir(res.workdir):
+        if name.startswith("dump.") and name not in needed:
+            os.remove(os.path.join(res.workdir, name))
 
 
 def _base_record(test, variant, scene, scheme, n, res=None, options=None):
@@ -278,7 +275,9 @@ def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimens
             if note:
                 rec["options"] += f", cfl {opts.cfl:g} (dt halved: cfl {2 * opts.cfl:g} went unstable)"
                 rec["note"] = note
-            rec.update(t=t, **sod_metrics(scene, res.snapshots[-1], t, opts.nngb))
+            # the snapshot's own time: a fixed-step sph/idealgas run dumps the first step past t
+            t_snap = res.snapshots[-1]["time"]
+            rec.update(t=t_snap, **sod_metrics(scene, res.snapshots[-1], t_snap, opts.nngb))
             if keep_snapshots:
                 rec["_scene"], rec["_snapshot"] = scene, res.snapshots[-1]
             records.append(rec)
@@ -387,7 +386,7 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
                 keep = {int(np.argmin(np.abs(tt - k * tau))): k for k in range(0, 4) if k * tau <= tt[-1] + 1e-9}
                 rec["_scene"] = scene
                 rec["_maps"] = {k: res.snapshots[i] for i, k in keep.items()}
-                _prune_dumps(res.workdir, len(tt), keep)
+                _prune_dumps(res, keep)
                 records.append(rec)
     return records
 
@@ -429,7 +428,7 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
             keep = {int(np.argmin(np.abs(tt - t))): t for t in (0.0, 0.5, 1.0, 1.5) if t <= tt[-1] + 1e-9}
             rec["_scene"] = scene
             rec["_maps"] = {t: res.snapshots[i] for i, t in keep.items()}
-            _prune_dumps(res.workdir, len(tt), keep)
+            _prune_dumps(res, keep)
             records.append(rec)
     return records
 

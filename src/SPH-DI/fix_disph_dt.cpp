@@ -1,7 +1,8 @@
 /* SPH-DI fix disph/dt. dt_i = CFL * 2 h_i / v_sig,i with
    v_sig,i = max_j (c_i + c_j - beta min(w_ij, 0)) over the neighbours inside 2 h_i
    (at least 2 c_i), computed by fix disph/h; the global dt is the minimum, clamped
-   to [dtmin, dtmax]. The new dt applies from the next step. */
+   to [dtmin, dtmax]. The new dt applies from the next step; it is shortened so the
+   step ends on the next output time of a dump with dump_modify every/time. */
 
 #include "fix_disph_dt.h"
 
@@ -9,11 +10,13 @@
 #include "error.h"
 #include "fix_disph_h.h"
 #include "force.h"
+#include "input.h"
 #include "modify.h"
 #include "output.h"
 #include "pair.h"
 #include "update.h"
 #include "utils.h"
+#include "variable.h"
 
 #include <cmath>
 #include <cstring>
@@ -22,10 +25,13 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 static constexpr double BIG_DT = 1.0e300;
+// an output time closer than this fraction of the step counts as reached (the dump's
+// own test, Output::calculate_next_dump, allows 1e-6 of a step)
+static constexpr double REACHED = 1.0e-6;
 
 FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), cfl(0.3), dtmin(0.0), dtmax(0.0), accel_eta(0.0), softening(nullptr),
-    laststep_dt(0.0), fix_h(nullptr)
+    laststep_dt(0.0), land_on_dumps(true), fix_h(nullptr)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix disph/dt command: fix ID group disph/dt CFL ...");
   cfl = utils::numeric(FLERR, arg[3], false, lmp);
@@ -34,6 +40,11 @@ FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
   while (iarg < narg) {
     const std::string kw = arg[iarg];
     if (iarg + 1 >= narg) error->all(FLERR, "Fix disph/dt: keyword '{}' needs a value", kw);
+    if (kw == "dumptimes") {
+      land_on_dumps = utils::logical(FLERR, arg[iarg + 1], false, lmp) == 1;
+      iarg += 2;
+      continue;
+    }
     const double val = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     if (kw == "dtmin") {
       if (val < 0.0) error->all(FLERR, "Fix disph/dt: dtmin must be >= 0, got {}", arg[iarg + 1]);
@@ -109,6 +120,7 @@ void FixDISPHDt::end_of_step()
   if (dt >= BIG_DT) return;
   if (dtmin > 0.0) dt = std::max(dt, dtmin);
   if (dtmax > 0.0) dt = std::min(dt, dtmax);
+  if (land_on_dumps) dt = land_on_next_dump(dt);
   laststep_dt = dt;
   if (dt == update->dt) return;
 
@@ -119,6 +131,35 @@ void FixDISPHDt::end_of_step()
   if (force->pair) force->pair->reset_dt();
   for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
   output->reset_dt();
+}
+
+/* The step that ends on the next output time of the time-based dumps when the step
+   dt would cross it; two equal steps when it would cross within 2 dt, so no sliver
+   of a step is left.  For 'every/time Delta' the output times are the multiples of
+   Delta (as LAMMPS counts them); for 'every/time v_name' the dump's next time, or
+   the variable's value when the dump has not evaluated it since the last output. */
+double FixDISPHDt::land_on_next_dump(double dt) const
+{
+  const double now = update->atime + (update->ntimestep - update->atimestep) * update->dt;
+  const double reached = now + REACHED * dt;
+  double next = BIG_DT;
+  for (int i = 0; i < output->ndump; i++) {
+    if (!output->mode_dump[i]) continue;
+    const double delta = output->every_time_dump[i];
+    double t = output->next_time_dump[i];
+    if (delta > 0.0) {
+      t = delta * (std::floor(reached / delta) + 1.0);
+    } else if (t <= reached && output->ivar_dump[i] >= 0) {
+      // the dump has not yet asked its variable for the time after this step's (it
+      // does so only when it writes, after this fix): ask it now, as it will
+      t = input->variable->compute_equal(output->ivar_dump[i]);
+    }
+    if (t > reached) next = std::min(next, t);
+  }
+  const double remaining = next - now;
+  if (remaining <= dt) return remaining;
+  if (remaining < 2.0 * dt) return 0.5 * remaining;
+  return dt;
 }
 
 double FixDISPHDt::compute_scalar()

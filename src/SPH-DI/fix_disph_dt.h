@@ -29,7 +29,10 @@ class FixDISPHDt : public Fix {
   double accel_eta;      // > 0: also dt_i = accel_eta sqrt(h_soft,i / |a_i|)
   double **softening;    // per type pair, from the gravity pair style (extract "softening")
   double laststep_dt;
+  bool land_on_dumps;    // shorten steps to end on the output times of time-based dumps
   FixDISPHH *fix_h;
+
+  double land_on_next_dump(double dt) const;
 };
 
 }    // namespace LAMMPS_NS

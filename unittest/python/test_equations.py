@@ -1,10 +1,13 @@
 """pair disph + fix disph/h against the brute-force reference of PHYSICS.md 1-3, and
 the exact conservation laws of the semi-discrete equations (issue 3, items 2-5, 7)."""
+import os
+
 import numpy as np
 import pytest
 
 import reference_sph as ref
 import sph_setup as S
+from sphdi import lammps_data
 
 GAMMA = 5 / 3
 
@@ -188,3 +191,32 @@ def test_cfl_time_step_and_elapsed_time(tmp_path):
     t, dt = np.loadtxt(f"{tmp_path}/dt.txt", unpack=True)
     assert np.ptp(dt) > 0    # the step really changed
     assert np.allclose(np.diff(t), dt[:-1], rtol=1e-12, atol=0)
+
+
+@pytest.mark.parametrize("every", ["every/time 0.0013", "every/time v_next"])
+def test_cfl_steps_end_on_the_dump_times(tmp_path, every):
+    """With a time-based dump, fix disph/dt shortens the step so that one ends on
+    each output time (multiples of Delta, or a variable's next time).  With
+    dumptimes no the dumps fall on the first step after the output time."""
+    dim = 3
+    x, v, mass, esph = random_gas(dim, seed=13, vscale=1.0)
+    times = {}
+    for land in ("yes", "no"):
+        lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), pair="disph disph viscosity 1 3", nngb=40)
+        lmp.commands_string(f"""
+            fix cfl all disph/dt 0.25 dumptimes {land}
+            variable next equal (floor(time/0.0013+1e-6)+1)*0.0013
+            dump d all custom 1 {tmp_path}/{land}.* id x
+            dump_modify d {every} time yes
+            run 40 post no""")
+        lmp.close()
+        times[land] = sorted(snap["time"] for name in os.listdir(tmp_path) if name.startswith(land + ".")
+                             for snap in lammps_data.read_dump(os.path.join(tmp_path, name)))
+        for name in os.listdir(tmp_path):
+            os.remove(os.path.join(tmp_path, name))
+    t = np.array(times["yes"])
+    k = np.round(t / 0.0013)
+    assert len(k) >= 4 and np.all(np.diff(k) == 1)    # every output time, once
+    assert np.abs(t - 0.0013 * k).max() <= 1e-15
+    off = np.array(times["no"][1:]) - 0.0013 * np.arange(1, len(times["no"]))
+    assert off.max() > 1e-6

@@ -180,9 +180,12 @@ def test_examples_are_what_the_scene_command_writes(tmp_path, example, name, n):
 
 
 def test_scene_scripts_run_with_lmp(tmp_path):
-    """A generated input script runs with the venv's lmp and its dump gives the metrics."""
+    """A generated input script runs with the venv's lmp and its dumps give the metrics."""
     _cli("scene", "sod", "--n", "16", "-o", "sod.data", "--scripts", "--lattice", "hcp", cwd=tmp_path)
     lmp = os.path.join(os.path.dirname(sys.executable), "lmp")
     subprocess.run([lmp, "-in", "in.sod.disph", "-screen", "none", "-log", "log.lammps"], cwd=tmp_path, check=True)
-    out = _cli("metrics", "sod", "--n", "16", "--lattice", "hcp", "dump.2", cwd=tmp_path).stdout
+    dumps = sorted(p.name for p in tmp_path.glob("dump.t.*"))
+    out = _cli("metrics", "sod", "--n", "16", "--lattice", "hcp", *dumps, cwd=tmp_path).stdout
     assert "L1(rho)=" in out and "blip=" in out
+    # one continuous run, a snapshot exactly at each output time (TIME is %.16g)
+    assert "(t=0.1)" in out and "(t=0.2)" in out
