@@ -8,8 +8,12 @@ Every builder returns a :class:`Scene`.  Common conventions:
   dense spacing being the sparse one divided by (density ratio)^(1/D).
 * Resolution ``n`` = particles per unit length (number density^(1/D)) in the
   region named in each builder.
+* Particles sit on a relaxed periodic glass by default (``lattice_kind='glass'``:
+  :func:`glass` tiles, made once with the project's own SPH forces and cached);
+  ``'cubic'`` and ``'hex'``/``'hcp'`` lattices are options.  Cubic lattices are
+  a poor start for shock tubes (the rarefaction plateau comes out wrong).
 * Regions are axis-aligned boxes.  Each box is filled with a whole number of
-  lattice cells along every axis (spacing slightly adjusted, see
+  lattice cells (or glass tiles) along every axis (spacing slightly adjusted, see
   :func:`lattice`), so regions tile the periodic box without gaps or overlaps.
   Because cell counts are integers, the achieved density of a region can
   differ from the nominal one by up to about a percent: the particle mass is
@@ -418,7 +422,7 @@ def _region_scene(regions, ref, box, dimension, gamma, lattice_kind, jitter, see
 
 
 def uniform(n=16, dimension=3, rho=1.0, pressure=1.0, gamma=5.0 / 3.0, length=1.0,
-            lattice_kind="cubic", jitter=0.0, seed=0):
+            lattice_kind="glass", jitter=0.0, seed=0):
     """Uniform gas at rest in the periodic box [0, length)^D, ``n`` particles
     per unit length, type 1."""
     _check_dimension(dimension)
@@ -434,7 +438,7 @@ def uniform(n=16, dimension=3, rho=1.0, pressure=1.0, gamma=5.0 / 3.0, length=1.
 
 
 def sod(n_left=64, dimension=3, gamma=1.4, left=(1.0, 1.0), right=(0.125, 0.1),
-        cross_section_cells=6, lattice_kind="cubic", jitter=0.0, seed=0):
+        cross_section_cells=6, lattice_kind="glass", jitter=0.0, seed=0):
     """Sod shock tube as a mirrored periodic tube (Sod 1978 states by default).
 
     Domain x in [-1, 1), periodic; the left/dense state (rho, P) = ``left`` for
@@ -476,7 +480,7 @@ def sod(n_left=64, dimension=3, gamma=1.4, left=(1.0, 1.0), right=(0.125, 0.1),
                  (True, True, True), gamma, meta)
 
 
-def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lattice_kind="cubic",
+def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lattice_kind=None,
                      jitter=0.0, seed=0):
     """Kelvin-Helmholtz shear layer in the unit periodic box.
 
@@ -500,18 +504,21 @@ def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lat
         the inverse cumulative mass M^-1 (see :func:`_mcnally_rows`); ``n`` =
         particles per unit length in the rho1 region.
 
+    ``lattice_kind`` defaults to glass for 'seed' and to square rows ('cubic';
+    or 'hex') for 'mcnally', whose equal-mass rows have no glass form.
+
     meta holds the profile parameters, ``wavelength``, ``y_interfaces`` (for
     :func:`sphdi.analysis.kh_mode_amplitude`) and ``tau_kh``.
     """
     _check_dimension(dimension)
     if variant == "seed":
-        return _kh_seed(n, dimension, slab_thickness, lattice_kind, jitter, seed)
+        return _kh_seed(n, dimension, slab_thickness, lattice_kind or "glass", jitter, seed)
     if variant == "mcnally":
         if dimension != 2 or slab_thickness is not None:
             raise ValueError("the McNally et al. (2012) setup is 2-D")
         if jitter:
             raise ValueError("jitter is not supported for the McNally setup")
-        return _kh_mcnally(n, lattice_kind)
+        return _kh_mcnally(n, lattice_kind or "cubic")
     raise ValueError(f"unknown KH variant {variant!r} (use 'seed' or 'mcnally')")
 
 
@@ -663,7 +670,7 @@ def _kh_mcnally(n, lattice_kind):
 
 
 def square(n=64, dimension=2, density_ratio=4.0, side=0.5, rho_out=1.0, pressure=2.5,
-           gamma=5.0 / 3.0, lattice_kind="cubic", jitter=0.0, seed=0):
+           gamma=5.0 / 3.0, lattice_kind="glass", jitter=0.0, seed=0):
     """Hydrostatic square (cube in 3-D) in the unit periodic box, at rest.
 
     rho = density_ratio * rho_out inside the centred square of side ``side``

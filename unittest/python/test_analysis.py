@@ -122,7 +122,7 @@ def test_l1_error_and_contact_blip():
 
 
 def test_sod_tube_exact_mirror():
-    scene = scenes.sod(n_left=16, dimension=2)
+    scene = scenes.sod(n_left=16, dimension=2, lattice_kind="cubic")
     x = np.linspace(-1.0, 0.999, 1000)
     sol = analysis.sod_tube_exact(x, 0.2, scene.meta)
     np.testing.assert_allclose(sol["rho"], analysis.sod_tube_exact(-x, 0.2, scene.meta)["rho"])
@@ -159,7 +159,7 @@ def test_kh_mcnally_initial_amplitude():
 
 
 def test_kh_mode_amplitude_seed_is_linear_in_vy():
-    scene = scenes.kelvin_helmholtz("seed", n=32)
+    scene = scenes.kelvin_helmholtz("seed", n=32, lattice_kind="cubic")
     vol = scene.mass / scene.rho
     args = (scene.x[:, 0], scene.x[:, 1])
     m = analysis.kh_mode_amplitude(*args, scene.v[:, 1], vol, 0.5, (0.25, 0.75))
@@ -189,7 +189,7 @@ def test_mcnally_reference_table():
 
 
 def test_square_metrics_initial_and_perturbed():
-    scene = scenes.square(n=32)
+    scene = scenes.square(n=32, lattice_kind="cubic")
     x, y = scene.x[:, 0], scene.x[:, 1]
     inner = scene.type == 1
     met = analysis.square_metrics(x, y, x, y, inner, scene.pressure, scene.v[:, :2])

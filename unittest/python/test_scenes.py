@@ -8,27 +8,28 @@ from sphdi import lammps_data, scenes
 
 
 def _sod2():
-    return scenes.sod(n_left=64, dimension=2)
+    return scenes.sod(n_left=64, dimension=2, lattice_kind="cubic")
 
 
 def _sod3():
-    return scenes.sod(n_left=24, dimension=3)
+    return scenes.sod(n_left=24, dimension=3, lattice_kind="cubic")
 
 
 def _kh2():
-    return scenes.kelvin_helmholtz("seed", n=32, dimension=2)
+    return scenes.kelvin_helmholtz("seed", n=32, dimension=2, lattice_kind="cubic")
 
 
 def _kh3():
-    return scenes.kelvin_helmholtz("seed", n=16, dimension=3)
+    return scenes.kelvin_helmholtz("seed", n=16, dimension=3, lattice_kind="cubic")
 
 
 def _kh_slab():
-    return scenes.kelvin_helmholtz("seed", n=32, dimension=3, slab_thickness=0.1)
+    return scenes.kelvin_helmholtz("seed", n=32, dimension=3, slab_thickness=0.1,
+                                   lattice_kind="cubic")
 
 
 def _square2():
-    return scenes.square(n=32, dimension=2)
+    return scenes.square(n=32, dimension=2, lattice_kind="cubic")
 
 
 def _square2_hex():
@@ -36,7 +37,7 @@ def _square2_hex():
 
 
 def _square3():
-    return scenes.square(n=16, dimension=3)
+    return scenes.square(n=16, dimension=3, lattice_kind="cubic")
 
 
 def _uniform3_fcc():
@@ -221,11 +222,11 @@ def test_data_file_round_trip(tmp_path):
 
 
 def test_data_file_rejects_bad_scenes(tmp_path):
-    scene = scenes.uniform(4, 2)
+    scene = scenes.uniform(4, 2, lattice_kind="cubic")
     scene.mass[0] *= 2.0
     with pytest.raises(ValueError):
         lammps_data.write_data(tmp_path / "bad.data", scene)
-    scene = scenes.uniform(4, 2)
+    scene = scenes.uniform(4, 2, lattice_kind="cubic")
     scene.x[0, 0] = 1.0
     with pytest.raises(ValueError):
         lammps_data.write_data(tmp_path / "bad.data", scene)

@@ -159,6 +159,28 @@ def test_glass_fill_tiles_regions():
         assert pos[:, d].min() >= lo and pos[:, d].max() < hi
 
 
+def test_builders_place_particles_on_a_glass_by_default():
+    """Issue 4: equal-mass particles on a relaxed glass unless a lattice is asked
+    for; the glass start has no lattice rows (nearest-neighbour distances scatter)
+    while a cubic start has one spacing.  McNally's rows are the exception."""
+    from scipy.spatial import cKDTree
+
+    glass = scenes.square(n=24, dimension=2)
+    cubic = scenes.square(n=24, dimension=2, lattice_kind="cubic")
+    assert glass.meta["lattice_kind"] == "glass" and cubic.meta["lattice_kind"] == "cubic"
+    assert scenes.sod(n_left=16, dimension=2).meta["lattice_kind"] == "glass"
+    assert scenes.kelvin_helmholtz("seed", n=16).meta["lattice_kind"] == "glass"
+    assert scenes.kelvin_helmholtz("mcnally", n=32).meta["lattice_kind"] == "cubic"
+
+    def nn_scatter(scene):
+        outer = scene.type == 2
+        d, _ = cKDTree(scene.x[outer, :2], boxsize=1.0).query(scene.x[outer, :2], k=2)
+        return np.std(d[:, 1]) / np.mean(d[:, 1])
+
+    assert nn_scatter(cubic) < 0.02 < nn_scatter(glass)
+    np.testing.assert_allclose(np.mean(glass.mass), np.mean(cubic.mass), rtol=0.05)
+
+
 # --- command line and examples ---------------------------------------------------
 
 
