@@ -53,7 +53,7 @@ demo: plugin
 
 # full-size validation (long: the Evrard collapse alone takes ~40 min at 1e4 particles)
 validate: plugin
-	$(PY) -m sphdi validate all --out out/validation
+	$(PY) -m sphdi validate all --out out/validation --publish doc/validation.md
 	$(PY) -m sphdi.gravity evrard --n 10000 --t 3 --out out/gravity
 	$(PY) -m sphdi.extremes --out out/extremes
 

@@ -151,6 +151,9 @@ def main(argv=None):
     p.add_argument("--out", default="out/validation")
     p.add_argument("--reuse", action="store_true",
                    help="reuse finished runs in OUT/runs whose input, data and dumps match (not after a plugin rebuild)")
+    p.add_argument("--publish", metavar="DOC",
+                   help="also fill DOC's generated block with the tables and copy the figures beside it "
+                        "(make validate: doc/validation.md)")
     scheme_options(p)
 
     p = sub.add_parser("demo", help="3-D Sod tube with disph, ssph and sph/idealgas side by side")
@@ -184,7 +187,7 @@ def main(argv=None):
     if args.command == "validate":
         validate.REUSE = args.reuse
         validate.run_validation(args.test, ns=args.n, out=args.out, nprocs=args.np, lattice_kind=args.lattice,
-                                options=_options(args))
+                                options=_options(args), publish_to=args.publish)
     elif args.command == "demo":
         validate.demo(out=args.out, n=args.n or validate.DEMO_SOD_N, nprocs=args.np, lattice_kind=args.lattice,
                       options=_options(args))

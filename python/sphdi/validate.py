@@ -29,6 +29,7 @@ figures are drawn by :mod:`sphdi.plots` and the tables by :func:`markdown_tables
 import dataclasses
 import json
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -751,31 +752,62 @@ def _setup_text(records):
             "Energy error = (E_end - E_0)/E_0 of E = KE + sum m u.")
 
 
-def write_report(records, out, title, figs=None, extra=""):
-    """validation.md (tables, claims, figures) and results.json into ``out``."""
-    figs = figs if figs is not None else {}
-    text = [f"# {title}", "", _setup_text(records), "", markdown_tables(records)]
-    cl = claims(records)
-    if cl:
-        text += ["## The seed's claims", "", claims_table(records), ""]
+def _report_body(records, figs, extra, figure_dir=""):
+    """The generated part of a report: setup, tables, claims, figures (links into
+    ``figure_dir``)."""
+    text = [_setup_text(records), "", markdown_tables(records)]
+    if claims(records):
+        text += ["### The seed's claims", "", claims_table(records), ""]
     if extra:
         text += [extra, ""]
     if figs:
-        text += ["## Figures", ""] + [f"![{cap}]({name})" for cap, name in figs.items()] + [""]
+        text += ["### Figures", ""] + [f"![{cap}]({figure_dir}{name})" for cap, name in figs.items()] + [""]
+    return "\n".join(text)
+
+
+def write_report(records, out, title, figs=None, extra=""):
+    """validation.md (tables, claims, figures) and results.json into ``out``."""
+    figs = figs if figs is not None else {}
     Path(out).mkdir(parents=True, exist_ok=True)
     path = os.path.join(out, "validation.md")
     with open(path, "w") as fh:
-        fh.write("\n".join(text))
+        fh.write(f"# {title}\n\n" + _report_body(records, figs, extra))
     save_records(records, os.path.join(out, "results.json"))
     return path
 
 
+PUBLISH_BEGIN = "<!-- begin: written by make validate (python -m sphdi validate all --publish) -->"
+PUBLISH_END = "<!-- end: written by make validate -->"
+
+
+def publish(records, out, figs, extra, doc):
+    """Put the generated tables and figures into the document ``doc`` (between
+    the PUBLISH_BEGIN/PUBLISH_END lines, the rest of it is prose) and copy the
+    figures from ``out`` to ``figures/validation/`` beside it, so the committed
+    page shows what the last make validate measured."""
+    figure_dir = Path(doc).parent / "figures" / "validation"
+    figure_dir.mkdir(parents=True, exist_ok=True)
+    for stale in figure_dir.glob("*.png"):
+        if stale.name not in figs.values():
+            stale.unlink()
+    for name in figs.values():
+        shutil.copyfile(os.path.join(out, name), figure_dir / name)
+    text = Path(doc).read_text()
+    if PUBLISH_BEGIN not in text or PUBLISH_END not in text:
+        raise ValueError(f"{doc} has no '{PUBLISH_BEGIN}' ... '{PUBLISH_END}' block to fill")
+    head, rest = text.split(PUBLISH_BEGIN, 1)
+    tail = rest.split(PUBLISH_END, 1)[1]
+    body = _report_body(records, figs, extra, figure_dir="figures/validation/")
+    Path(doc).write_text(f"{head}{PUBLISH_BEGIN}\n{body}\n{PUBLISH_END}{tail}")
+
+
 def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice_kind="glass", options=None,
-                   log=print):
+                   log=print, publish_to=None):
     """Run the selected tests ('sod', 'kh', 'mcnally', 'square' or 'all'),
     write the figures, validation.md and results.json into ``out``; returns the
     records.  ``ns`` overrides the resolutions of every selected test (all
-    variants)."""
+    variants).  ``publish_to``: a document to fill with the tables and figures
+    (:func:`publish`)."""
     tests = TESTS if which == "all" else (which,)
     Path(out).mkdir(parents=True, exist_ok=True)
     records = []
@@ -802,9 +834,12 @@ def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice
         save_records(records, os.path.join(out, "results.json"))
     figs = _figures(records, out, log)
     elapsed = time.perf_counter() - start
-    path = write_report(records, out, "SPH-DI validation: the seed's three tests",
-                        figs, extra=f"Total wall time of this validation: {elapsed / 60:.1f} min.")
+    extra = f"Total wall time of this validation: {elapsed / 60:.1f} min."
+    path = write_report(records, out, "SPH-DI validation: the seed's three tests", figs, extra=extra)
     log(f"wrote {path} ({elapsed / 60:.1f} min)")
+    if publish_to:
+        publish(records, out, figs, extra, publish_to)
+        log(f"published the tables and {len(figs)} figures into {publish_to}")
     return records
 
 
