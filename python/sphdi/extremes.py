@@ -710,7 +710,7 @@ def _execute(script, workdir, nprocs, timeout, times):
     if times is not None:  # a run that stopped early has the snapshots it wrote
         snapshots = snapshots[:1] + run._snapshots_at(workdir, times, strict=False)
     n_outputs = 1 if times is None else len(times)
-    thermo = run._parse_thermo(log)
+    thermo = run.parse_thermo(log)
     steps = int(thermo["step"][-1]) if thermo else 0
     ok = rc == 0 and not errors and len(snapshots) == n_outputs + 1
     return Case(ok, errors[0] if errors else None, warnings, snapshots, thermo, wall, steps, workdir, rc)

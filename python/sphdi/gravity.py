@@ -21,11 +21,11 @@ redraws them from the logs of earlier runs.
 import argparse
 import json
 import os
-import subprocess
 import sys
-import time
 
 import numpy as np
+
+from . import run
 
 # ---------------------------------------------------------------------------
 # Softening kernel (GADGET-2 spline, support h: Newtonian for r >= h)
@@ -340,23 +340,9 @@ THERMO_NAMES = ["step", "time", "dt", "ke", "ethermal", "ecoul", "elong", "pe", 
 
 def parse_thermo(log_text):
     """Thermo rows (step v_t dt ke evdwl ecoul elong pe etotal c_rhomax c_rout) of a log."""
-    rows, inside = [], False
-    for line in log_text.splitlines():
-        words = line.split()
-        if words[:2] == ["Step", "v_t"]:
-            inside = True
-            continue
-        if inside:
-            try:
-                vals = [float(w) for w in words]
-            except ValueError:
-                inside = False
-                continue
-            if len(vals) == len(THERMO_NAMES):
-                rows.append(vals)
-    data = np.array(rows) if rows else np.zeros((0, len(THERMO_NAMES)))
-    out = {k: data[:, i] for i, k in enumerate(THERMO_NAMES)}
-    out["egrav"] = out["ecoul"] + out["elong"]
+    out = run.parse_thermo(log_text, THERMO_NAMES)
+    if out:
+        out["egrav"] = out["ecoul"] + out["elong"]
     return out
 
 
@@ -377,26 +363,7 @@ def run_evrard(workdir, n=4000, scheme="disph", nprocs=1, seed=1, executable=Non
     script = evrard_input(scheme, n=scene["n"], box_half=box_half, **kwargs)
     with open(os.path.join(workdir, "in.evrard"), "w") as fh:
         fh.write(script)
-    start = time.perf_counter()
-    if nprocs == 1 and executable is None:
-        from . import lammps as make_lammps
-
-        cwd = os.getcwd()
-        os.chdir(workdir)
-        try:
-            lmp = make_lammps(cmdargs=["-log", "log.lammps", "-nocite", "-screen", "none"])
-            lmp.file("in.evrard")
-            lmp.close()
-        finally:
-            os.chdir(cwd)
-    else:
-        binary = os.path.dirname(sys.executable)
-        exe = executable or os.path.join(binary, "lmp")
-        cmd = [exe, "-in", "in.evrard", "-log", "log.lammps", "-nocite", "-screen", "none"]
-        if nprocs > 1:
-            cmd = [os.path.join(binary, "mpirun"), "-np", str(nprocs)] + cmd
-        subprocess.run(cmd, cwd=workdir, check=True)
-    wall = time.perf_counter() - start
+    wall = run.execute("in.evrard", workdir, nprocs, executable)
     with open(os.path.join(workdir, "log.lammps")) as fh:
         thermo = parse_thermo(fh.read())
     thermo["wall"] = wall

@@ -165,11 +165,14 @@ def output_interval(times):
     return math.gcd(*(int(f * common) for f in fractions)) / common
 
 
-def _parse_thermo(log_text):
-    """The thermo columns of every run of a LAMMPS log, concatenated.  A run's
-    block ends at its "Loop time" line; lines inside it that are not a row of
-    numbers (warnings, fix halt's message) are skipped."""
-    names = ["step", "time", "dt", "ke", "ethermal", "etotal"]
+THERMO_NAMES = ["step", "time", "dt", "ke", "ethermal", "etotal"]
+
+
+def parse_thermo(log_text, names=THERMO_NAMES):
+    """The thermo columns ``names`` of every run of a LAMMPS log whose thermo
+    header starts "Step v_t", concatenated.  A run's block ends at its "Loop
+    time" line; lines inside it that are not a row of numbers (warnings, fix
+    halt's message) are skipped.  {} when the log has no such rows."""
     rows, inside = [], False
     for line in log_text.splitlines():
         words = line.split()
@@ -188,6 +191,33 @@ def _parse_thermo(log_text):
     return {n: data[:, k] for k, n in enumerate(names)}
 
 
+def execute(script, workdir, nprocs=1, executable=None):
+    """Run the input file ``script`` in ``workdir`` (log in log.lammps): in this
+    process through the lammps module (nprocs 1, no ``executable``), else
+    ``[mpirun -np nprocs] executable`` (default: this environment's lmp).
+    Returns the wall time in seconds."""
+    start = time.perf_counter()
+    if nprocs == 1 and executable is None:
+        from . import lammps as make_lammps
+
+        cwd = os.getcwd()
+        os.chdir(workdir)
+        try:
+            lmp = make_lammps(cmdargs=["-log", "log.lammps", "-nocite", "-screen", "none"])
+            lmp.file(script)
+            lmp.close()
+        finally:
+            os.chdir(cwd)
+    else:
+        binary = os.path.dirname(sys.executable)
+        cmd = [executable or os.path.join(binary, "lmp"), "-in", script, "-log", "log.lammps", "-nocite",
+               "-screen", "none"]
+        if nprocs > 1:
+            cmd = [os.path.join(binary, "mpirun"), "-np", str(nprocs)] + cmd
+        subprocess.run(cmd, cwd=workdir, check=True)
+    return time.perf_counter() - start
+
+
 def run(scene, scheme, times, workdir, nprocs=1, options=None):
     """Run and read back. nprocs = 1 runs in this process (the lammps module);
     nprocs > 1 runs `mpirun -np nprocs lmp` in workdir."""
@@ -199,31 +229,15 @@ def run(scene, scheme, times, workdir, nprocs=1, options=None):
     script = input_script(scene, scheme, times, "scene.data", options)
     with open(os.path.join(workdir, "in.run"), "w") as fh:
         fh.write(script)
-    start = time.perf_counter()
-    if nprocs == 1:
-        from . import lammps as make_lammps
-
-        cwd = os.getcwd()
-        os.chdir(workdir)
-        try:
-            lmp = make_lammps(cmdargs=["-log", "log.lammps", "-nocite", "-screen", "none"])
-            lmp.file("in.run")
-            lmp.close()
-        finally:
-            os.chdir(cwd)
-    else:
-        binary = os.path.dirname(sys.executable)
-        cmd = [os.path.join(binary, "mpirun"), "-np", str(nprocs), os.path.join(binary, "lmp"),
-               "-in", "in.run", "-log", "log.lammps", "-nocite", "-screen", "none"]
-        subprocess.run(cmd, cwd=workdir, check=True)
-    return read_back(workdir, scheme, times, time.perf_counter() - start)
+    wall = execute("in.run", workdir, nprocs)
+    return read_back(workdir, scheme, times, wall)
 
 
 def read_back(workdir, scheme, times, wall):
     """The Result of the run in ``workdir``: thermo from its log, the snapshot at
     t = 0 and the first one at or after each output time."""
     with open(os.path.join(workdir, "log.lammps")) as fh:
-        thermo = _parse_thermo(fh.read())
+        thermo = parse_thermo(fh.read())
     snapshots = [dict(lammps_data.read_dump(os.path.join(workdir, "dump.0"))[0], file="dump.0")]
     snapshots += _snapshots_at(workdir, times)
     steps = int(thermo["step"][-1]) if thermo else 0

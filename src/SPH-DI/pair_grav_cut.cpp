@@ -16,7 +16,6 @@
 #include "error.h"
 #include "force.h"
 #include "memory.h"
-#include "neigh_list.h"
 #include "neighbor.h"
 #include "sphdi_softening.h"
 #include "utils.h"
@@ -56,65 +55,10 @@ double PairGravCut::mass_of(int i) const
 void PairGravCut::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
-
-  double **x = atom->x;
-  double **f = atom->f;
-  const int *type = atom->type;
-  const double *rmass = atom->rmass_flag ? atom->rmass : nullptr;
-  const double *mass = atom->mass;
-  const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
-
-  const int inum = list->inum;
-  const int *ilist = list->ilist;
-  const int *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-  double ecoul = 0.0;
-
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const int itype = type[i];
-    const double gmi = G * (rmass ? rmass[i] : mass[itype]);
-    const double *cutsqi = cutsq[itype];
-    const double *softi = soft[itype];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double delx = xi - x[j][0];
-      const double dely = yi - x[j][1];
-      const double delz = zi - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      const int jtype = type[j];
-      if (rsq >= cutsqi[jtype]) continue;
-
-      const double h = softi[jtype];
-      if (rsq == 0.0 && h == 0.0)
-        error->one(FLERR, "Pair {}: atoms {} and {} are at the same position with softening 0",
-                   style_name, atom->tag[i], atom->tag[j]);
-      const double r = std::sqrt(rsq);
-      const double gmm = gmi * (rmass ? rmass[j] : mass[jtype]);
-      const double fpair = -gmm * SplineSoftening::K(r, h);
-
-      fxi += delx * fpair;
-      fyi += dely * fpair;
-      fzi += delz * fpair;
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= delx * fpair;
-        f[j][1] -= dely * fpair;
-        f[j][2] -= delz * fpair;
-      }
-      if (eflag) ecoul = -gmm * SplineSoftening::S(r, h);
-      if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, ecoul, fpair, delx, dely, delz);
-    }
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    f[i][2] += fzi;
-  }
-
+  // the qualified call is not virtual: the loop inlines this style's kernels
+  pair_loop(eflag, [this](double r, double h, double &s, double &k) {
+    PairGravCut::pair_kernels(r, h, s, k);
+  });
   if (vflag_fdotr) virial_fdotr_compute();
 }
 
@@ -233,13 +177,20 @@ double PairGravCut::single(int i, int j, int itype, int jtype, double rsq, doubl
     fforce = 0.0;
     return 0.0;
   }
-  const double r = std::sqrt(rsq);
+  double s, k;
+  pair_kernels(std::sqrt(rsq), h, s, k);
   // per-type masses by itype/jtype (pair_write passes placeholder atoms 0 and 1)
   const double mi = atom->rmass_flag ? atom->rmass[i] : atom->mass[itype];
   const double mj = atom->rmass_flag ? atom->rmass[j] : atom->mass[jtype];
   const double gmm = G * mi * mj;
-  fforce = -gmm * SplineSoftening::K(r, h);
-  return -gmm * SplineSoftening::S(r, h);
+  fforce = -gmm * k;
+  return -gmm * s;
+}
+
+void PairGravCut::pair_kernels(double r, double h, double &s, double &k) const
+{
+  s = SplineSoftening::S(r, h);
+  k = SplineSoftening::K(r, h);
 }
 
 void PairGravCut::write_restart(FILE *fp)

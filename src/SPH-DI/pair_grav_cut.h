@@ -12,7 +12,13 @@ PairStyle(grav/cut,PairGravCut);
 #ifndef SPHDI_PAIR_GRAV_CUT_H
 #define SPHDI_PAIR_GRAV_CUT_H
 
+#include "atom.h"
+#include "error.h"
+#include "force.h"
+#include "neigh_list.h"
 #include "pair.h"
+
+#include <cmath>
 
 namespace LAMMPS_NS {
 
@@ -42,7 +48,71 @@ class PairGravCut : public Pair {
 
   void allocate();
   double mass_of(int i) const;
+  // the kernels s and k of the pair energy and force below (the softened 1/r and 1/r^3)
+  virtual void pair_kernels(double r, double h, double &s, double &k) const;
+
+  // The pair loop of both styles over the half neighbour list, pairs inside cutsq:
+  // potential(r, h, s, k) gives, for the softening length h, the kernels s and k of
+  // the pair energy -G m_i m_j s and the pair force -G m_i m_j k (r_i - r_j).
+  template <class Potential> void pair_loop(int eflag, Potential potential);
 };
+
+template <class Potential> void PairGravCut::pair_loop(int eflag, Potential potential)
+{
+  double **x = atom->x;
+  double **f = atom->f;
+  const int *type = atom->type;
+  const double *rmass = atom->rmass_flag ? atom->rmass : nullptr;
+  const double *mass = atom->mass;
+  const int nlocal = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+  double ecoul = 0.0;
+
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const int itype = type[i];
+    const double gmi = G * (rmass ? rmass[i] : mass[itype]);
+    const double *cutsqi = cutsq[itype];
+    const double *softi = soft[itype];
+    const int *jlist = list->firstneigh[i];
+    const int jnum = list->numneigh[i];
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = xi - x[j][0];
+      const double dely = yi - x[j][1];
+      const double delz = zi - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const int jtype = type[j];
+      if (rsq >= cutsqi[jtype]) continue;
+
+      const double h = softi[jtype];
+      if (rsq == 0.0 && h == 0.0)
+        error->one(FLERR, "Pair {}: atoms {} and {} are at the same position with softening 0",
+                   style_name, atom->tag[i], atom->tag[j]);
+      double s, k;
+      potential(std::sqrt(rsq), h, s, k);
+      const double gmm = gmi * (rmass ? rmass[j] : mass[jtype]);
+      const double fpair = -gmm * k;
+
+      fxi += delx * fpair;
+      fyi += dely * fpair;
+      fzi += delz * fpair;
+      if (newton_pair || j < nlocal) {
+        f[j][0] -= delx * fpair;
+        f[j][1] -= dely * fpair;
+        f[j][2] -= delz * fpair;
+      }
+      if (eflag) ecoul = -gmm * s;
+      if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, ecoul, fpair, delx, dely, delz);
+    }
+    f[i][0] += fxi;
+    f[i][1] += fyi;
+    f[i][2] += fzi;
+  }
+}
 
 }    // namespace LAMMPS_NS
 

@@ -21,7 +21,6 @@
 #include "force.h"
 #include "kspace.h"
 #include "modify.h"
-#include "neigh_list.h"
 #include "neighbor.h"
 #include "sphdi_softening.h"
 #include "utils.h"
@@ -44,7 +43,7 @@ const char *const CHARGE_FIXES[] = {"^qeq", "^efield", "^qtpie", "^acks2"};
 }    // namespace
 
 PairGravLong::PairGravLong(LAMMPS *lmp) :
-    PairGravCut(lmp), split(Split::EWALD), cut_coul(0.0), cut_coulsq(0.0), g_ewald(0.0),
+    PairGravCut(lmp), split(Split::EWALD), cut_coul(0.0), g_ewald(0.0),
     msm_dgamma0(0.0), assigned_factor(0.0), kspace_scale(nullptr)
 {
   style_name = "grav/long";
@@ -228,11 +227,10 @@ double PairGravLong::init_one(int i, int j)
                soft[i][j], i, j, cut_coul);
   soft[j][i] = soft[i][j];
   cut[i][j] = cut[j][i] = cut_coul;
-  cut_coulsq = cut_coul * cut_coul;
   return cut_coul;
 }
 
-void PairGravLong::short_range(double r, double h, double &s, double &k) const
+void PairGravLong::pair_kernels(double r, double h, double &s, double &k) const
 {
   if (split == Split::EWALD) {
     if (r >= h) {
@@ -261,84 +259,10 @@ void PairGravLong::compute(int eflag, int vflag)
                "(fix adapt kspace?); gravity needs -1",
                force->kspace_style, *kspace_scale);
 
-  double **x = atom->x;
-  double **f = atom->f;
-  const int *type = atom->type;
-  const double *rmass = atom->rmass_flag ? atom->rmass : nullptr;
-  const double *mass = atom->mass;
-  const int nlocal = atom->nlocal;
-  const int newton_pair = force->newton_pair;
-
-  const int inum = list->inum;
-  const int *ilist = list->ilist;
-  const int *numneigh = list->numneigh;
-  int **firstneigh = list->firstneigh;
-  double ecoul = 0.0;
-
-  for (int ii = 0; ii < inum; ii++) {
-    const int i = ilist[ii];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const int itype = type[i];
-    const double gmi = G * (rmass ? rmass[i] : mass[itype]);
-    const double *softi = soft[itype];
-    const int *jlist = firstneigh[i];
-    const int jnum = numneigh[i];
-    double fxi = 0.0, fyi = 0.0, fzi = 0.0;
-
-    for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
-      const double delx = xi - x[j][0];
-      const double dely = yi - x[j][1];
-      const double delz = zi - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      if (rsq >= cut_coulsq) continue;
-
-      const int jtype = type[j];
-      const double h = softi[jtype];
-      if (rsq == 0.0 && h == 0.0)
-        error->one(FLERR, "Pair grav/long: atoms {} and {} are at the same position with "
-                   "softening 0", atom->tag[i], atom->tag[j]);
-      const double r = std::sqrt(rsq);
-      double s, k;
-      short_range(r, h, s, k);
-      const double gmm = gmi * (rmass ? rmass[j] : mass[jtype]);
-      const double fpair = -gmm * k;
-
-      fxi += delx * fpair;
-      fyi += dely * fpair;
-      fzi += delz * fpair;
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= delx * fpair;
-        f[j][1] -= dely * fpair;
-        f[j][2] -= delz * fpair;
-      }
-      if (eflag) ecoul = -gmm * s;
-      if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, ecoul, fpair, delx, dely, delz);
-    }
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    f[i][2] += fzi;
-  }
-
+  pair_loop(eflag, [this](double r, double h, double &s, double &k) {
+    PairGravLong::pair_kernels(r, h, s, k);
+  });
   if (vflag_fdotr) virial_fdotr_compute();
-}
-
-double PairGravLong::single(int i, int j, int itype, int jtype, double rsq, double, double,
-                            double &fforce)
-{
-  const double h = soft[itype][jtype];
-  if (rsq == 0.0 && h == 0.0) {
-    fforce = 0.0;
-    return 0.0;
-  }
-  double s, k;
-  short_range(std::sqrt(rsq), h, s, k);
-  // per-type masses by itype/jtype (pair_write passes placeholder atoms 0 and 1)
-  const double mi = atom->rmass_flag ? atom->rmass[i] : atom->mass[itype];
-  const double mj = atom->rmass_flag ? atom->rmass[j] : atom->mass[jtype];
-  const double gmm = G * mi * mj;
-  fforce = -gmm * k;
-  return -gmm * s;
 }
 
 /* "cut_coul" is what every Coulomb kspace solver asks for first in its init():

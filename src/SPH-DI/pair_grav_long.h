@@ -31,14 +31,13 @@ class PairGravLong : public PairGravCut {
   void settings(int, char **) override;
   void init_style() override;
   double init_one(int, int) override;
-  double single(int, int, int, int, double, double, double, double &) override;
   void *extract(const char *, int &) override;
   void read_restart_settings(FILE *) override;
 
  private:
   enum class Split { EWALD, MSM };
   Split split;
-  double cut_coul, cut_coulsq;
+  double cut_coul;
   double g_ewald;
   double msm_dgamma0;      // lim_{rho->0} gamma'(rho)/rho of the MSM smoothing
   double assigned_factor;  // sqrt(G/qqrd2e) of the charges this style last set (0: none)
@@ -49,8 +48,10 @@ class PairGravLong : public PairGravCut {
   tagint scan_charges(bool assign, double &q_found, double &q_expected);
   void check_charges();
   void check_no_charge_styles();
+
+ protected:
   // short-range remainder (softened minus long-range part) of 1/r and of 1/r^3
-  void short_range(double r, double h, double &s, double &k) const;
+  void pair_kernels(double r, double h, double &s, double &k) const override;
 };
 
 }    // namespace LAMMPS_NS

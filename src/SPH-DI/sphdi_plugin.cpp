@@ -26,6 +26,25 @@ void *create_compute_disph_atom(void *lmp, int narg, char **arg)
 {
   return new ComputeDISPHAtom(static_cast<LAMMPS *>(lmp), narg, arg);
 }
+// every style of the package: pair styles are made by factory1, fixes and computes
+// by factory2 (the creator union of the plugin ABI)
+struct Style {
+  const char *kind, *name, *info;
+  sphdi_plugin_factory1 *factory1;
+  sphdi_plugin_factory2 *factory2;
+};
+const Style STYLES[] = {
+    {"pair", "disph", "SPH-DI pair style disph (DISPH / grad-h SPH)", &create_pair_disph, nullptr},
+    {"pair", "grav/cut", "SPH-DI pair style grav/cut (softened gravity, direct sum)",
+     &create_pair_grav_cut, nullptr},
+    {"pair", "grav/long", "SPH-DI pair style grav/long (softened gravity, real space of kspace)",
+     &create_pair_grav_long, nullptr},
+    {"fix", "disph/h", "SPH-DI fix disph/h (smoothing lengths and SPH sums)", nullptr,
+     &create_fix_disph_h},
+    {"fix", "disph/dt", "SPH-DI fix disph/dt (CFL time step)", nullptr, &create_fix_disph_dt},
+    {"compute", "disph/atom", "SPH-DI compute disph/atom (per-particle SPH state)", nullptr,
+     &create_compute_disph_atom},
+};
 }    // namespace
 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -35,37 +54,14 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   plugin.version = SPHDI_LAMMPS_VERSION;
   plugin.author = "SPH-DI developers";
   plugin.handle = handle;
-
-  plugin.style = "pair";
-  plugin.name = "disph";
-  plugin.info = "SPH-DI pair style disph (DISPH / grad-h SPH)";
-  plugin.creator.v1 = &create_pair_disph;
-  register_style(&plugin, lmp);
-
-  plugin.name = "grav/cut";
-  plugin.info = "SPH-DI pair style grav/cut (softened gravity, direct sum)";
-  plugin.creator.v1 = &create_pair_grav_cut;
-  register_style(&plugin, lmp);
-
-  plugin.name = "grav/long";
-  plugin.info = "SPH-DI pair style grav/long (softened gravity, real space of kspace)";
-  plugin.creator.v1 = &create_pair_grav_long;
-  register_style(&plugin, lmp);
-
-  plugin.style = "fix";
-  plugin.name = "disph/h";
-  plugin.info = "SPH-DI fix disph/h (smoothing lengths and SPH sums)";
-  plugin.creator.v2 = &create_fix_disph_h;
-  register_style(&plugin, lmp);
-
-  plugin.name = "disph/dt";
-  plugin.info = "SPH-DI fix disph/dt (CFL time step)";
-  plugin.creator.v2 = &create_fix_disph_dt;
-  register_style(&plugin, lmp);
-
-  plugin.style = "compute";
-  plugin.name = "disph/atom";
-  plugin.info = "SPH-DI compute disph/atom (per-particle SPH state)";
-  plugin.creator.v2 = &create_compute_disph_atom;
-  register_style(&plugin, lmp);
+  for (const Style &style : STYLES) {
+    plugin.style = style.kind;
+    plugin.name = style.name;
+    plugin.info = style.info;
+    if (style.factory1)
+      plugin.creator.v1 = style.factory1;
+    else
+      plugin.creator.v2 = style.factory2;
+    register_style(&plugin, lmp);
+  }
 }
