@@ -55,8 +55,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     signal_velocity(nullptr), neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr),
     sound_speed(nullptr), list_radius(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0),
     want_signal_velocity(0), comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0),
-    list_ncalls(-1), list_margin(0.05), interacting_pairs(0),
-    nonconverged_run(0), warned_nonconverged(0), mean_iterations(0.0),
+    list_ncalls(-1), list_margin(0.05), interacting_pairs(0), mean_iterations(0.0),
     list_seconds(0.0), solve_seconds(0.0)
 {
   if (narg < 4) error->all(FLERR, "Illegal fix disph/h command: fix ID group disph/h NNGB ...");
@@ -94,6 +93,11 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "maxiter") {
       maxiter = utils::inumeric(FLERR, val, false, lmp);
       if (maxiter < 1) error->all(FLERR, "Fix disph/h: maxiter must be >= 1, got {}", val);
+    } else if (kw == "overflow") {
+      const std::string mode = val;
+      if (mode != "error" && mode != "clamp")
+        error->all(FLERR, "Fix disph/h: overflow must be error or clamp, got {}", val);
+      overflow_clamp = mode == "clamp";
     } else {
       error->all(FLERR, "Fix disph/h: unknown keyword '{}'", kw);
     }
@@ -107,7 +111,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   maxexchange = 1;
   comm_forward = 4;
   vector_flag = 1;
-  size_vector = 9;
+  size_vector = 11;
   extvector = 0;
   global_freq = 1;
 
@@ -160,8 +164,8 @@ void FixDISPHH::init()
                "Fix disph/h: NNGB = {} is not larger than a particle's own contribution {:.4g} "
                "for kernel {} in {}-d",
                nngb, self, Kernel::name(kern.type()), dim);
-  nonconverged_run = 0;
-  warned_nonconverged = 0;
+  nonconverged_run.reset();
+  clamped_run.reset();
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
 }
@@ -187,16 +191,20 @@ void FixDISPHH::initialise_unset_h()
 
 double FixDISPHH::neighbor_cutoff()
 {
+  // a particle without h starts from the density estimate also with hmax (then at
+  // most hmax): the support list of the first solve needs radii > 0
+  initialise_unset_h();
   if (hmax_user > 0.0) {
     hcap = hmax_user;
+    for (int i = 0; i < atom->nlocal; i++) h[i] = std::min(h[i], hcap);
   } else {
-    initialise_unset_h();
     double hlocal = 0.0, hglobal = 0.0;
     for (int i = 0; i < atom->nlocal; i++) hlocal = std::max(hlocal, h[i]);
     MPI_Allreduce(&hlocal, &hglobal, 1, MPI_DOUBLE, MPI_MAX, world);
     if (!(hglobal > 0.0))
       error->all(FLERR, "Fix disph/h: cannot estimate the smoothing lengths; set hmax");
-    hcap = hgrow * hglobal;
+    hstart = hglobal;
+    hcap = hgrow * hstart;
   }
   if (hmin >= hcap)
     error->all(FLERR, "Fix disph/h: hmin {} is not below the smoothing-length limit {}; raise hmax",
@@ -389,6 +397,13 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
   }
   iterations += std::min(it + 1, maxiter);
   if (it > 0) particle_sums(i, hh, dn);
+  // held at the cap (overflow clamp; otherwise the run stops): the force follows
+  // from dy_i/dr_k = sum_j x_j grad_k W_ij(h_i) + dy_i/dh_i dh_i/dr_k, where the
+  // constraint gives dh_i/dr_k = -(h_i/(D yt_i)) dyt_i/dr_k / (1 + h_i/(D yt_i) dyt_i/dh_i);
+  // that second term is the A_i of f_ij = 1 - (xt_j/x_j) A_i. At h_i = hcap, h_i
+  // does not depend on the positions: dh_i/dr_k = 0, so A_i = 0 and f_ij = 1
+  // (the pair force stays antisymmetric: momentum and energy are still conserved)
+  if (status == 2) grad_h_factor[i] = 0.0;
   if (velocity_needed) {
     const bool tc92 = kern.tc92();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
@@ -547,13 +562,17 @@ void FixDISPHH::compute_sums(int /*setup*/)
   const bool need_switch = pair->viscosity().active() && pair->viscosity().balsara;
   bigint local[3] = {capped, nonconverged, iterations}, global[3];
   MPI_Allreduce(local, global, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+  clamped_now = global[0];
   if (global[0] > 0) {
     double needed;
     MPI_Allreduce(&h_needed, &needed, 1, MPI_DOUBLE, MPI_MAX, world);
-    error->all(FLERR,
-               "Fix disph/h: {} particles need a smoothing length above the limit {} at step {} "
-               "(the largest about {}); raise the fix disph/h keyword hmax (or hgrow)",
-               global[0], hcap, update->ntimestep, needed);
+    if (!overflow_clamp) overflow_error(global[0], needed);
+    count_in_run(clamped_run, global[0], [&] {
+      return fmt::format("Fix disph/h: {} particles need a smoothing length above the limit {:.6g} "
+                         "at step {} (the largest about {:.4g}): held at the limit with the "
+                         "neighbours they have (overflow clamp)",
+                         global[0], hcap, update->ntimestep, needed);
+    });
   }
   for (int i = 0; i < nlocal; i++)
     if (!std::isfinite(y[i] + grad_h_factor[i]) || !(y[i] > 0.0))
@@ -567,20 +586,51 @@ void FixDISPHH::compute_sums(int /*setup*/)
                "Fix disph/h: {} of {} smoothing-length solves did not converge within maxiter = "
                "{} at step {} (more than maxfail = {} of them)",
                global[1], atom->natoms, maxiter, update->ntimestep, maxfail);
-  if (global[1] > 0) {
-    nonconverged_run += global[1];
-    if (!warned_nonconverged && comm->me == 0)
-      error->warning(FLERR,
-                     "Fix disph/h: {} particles did not converge within maxiter = {} at step {} "
-                     "(further occurrences counted, total reported at the end of the run)",
-                     global[1], maxiter, update->ntimestep);
-    warned_nonconverged = 1;
-  }
+  count_in_run(nonconverged_run, global[1], [&] {
+    return fmt::format("Fix disph/h: {} particles did not converge within maxiter = {} at step {}",
+                       global[1], maxiter, update->ntimestep);
+  });
   mean_iterations = atom->natoms > 0 ? static_cast<double>(global[2]) / atom->natoms : 0.0;
   if (cflcheck > 0.0) check_time_step(nlocal);
 
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, need_switch ? 4 : 3);
+}
+
+/* n occurrences of a condition in this run: the first one prints the warning
+   first_warning() returns (formatted on rank 0 only), post_run prints the total */
+template <typename Message>
+void FixDISPHH::count_in_run(RunCount &count, bigint n, Message first_warning)
+{
+  if (n <= 0) return;
+  if (!count.warned && comm->me == 0)
+    error->warning(FLERR, first_warning() +
+                       " (further occurrences counted, total reported at the end of the run)");
+  count.warned = true;
+  count.total += n;
+}
+
+/* the error of overflow error: how many particles need more than hcap, and the
+   hgrow or hmax that would hold the largest h estimated (h_needed, from N ~ h^D,
+   which underestimates at a free surface: 5 % margin, rounded up) */
+void FixDISPHH::overflow_error(bigint count, double h_needed)
+{
+  const double margin = 1.05;
+  const double digits = std::pow(10.0, std::floor(std::log10(margin * h_needed)) - 2.0);
+  const double hmax_needed = std::ceil(margin * h_needed / digits) * digits;
+  if (hstart > 0.0) {
+    const double ratio = h_needed / hstart;
+    error->all(FLERR,
+               "Fix disph/h: {} particles need a smoothing length above the limit {:.6g} at step {} "
+               "(the largest about {:.4g} = {:.3g} x the largest h at the start of the run); give "
+               "hgrow >= {:g} or hmax >= {:.3g}, or overflow clamp",
+               count, hcap, update->ntimestep, h_needed, ratio, std::ceil(10.0 * margin * ratio) / 10.0,
+               hmax_needed);
+  }
+  error->all(FLERR,
+             "Fix disph/h: {} particles need a smoothing length above the limit {:.6g} at step {} "
+             "(the largest about {:.4g}); give hmax >= {:.3g}, or overflow clamp",
+             count, hcap, update->ntimestep, h_needed, hmax_needed);
 }
 
 /* dt against the Courant limit min_i 2h_i / v_sig,i (v_sig = 2 c_i unless fix
@@ -612,18 +662,20 @@ void FixDISPHH::post_run()
   if (cfl_violations > 1 && comm->me == 0)
     error->warning(FLERR, "Fix disph/h: the time step exceeded cflcheck times the Courant limit "
                           "on {} steps of this run", cfl_violations);
-  if (nonconverged_run > 0 && comm->me == 0)
-    error->warning(FLERR, "Fix disph/h: {} particle smoothing-length solves did not converge in this run",
-                   nonconverged_run);
+  for (const RunCount *count : {&nonconverged_run, &clamped_run})
+    if (count->total > 0 && comm->me == 0)
+      error->warning(FLERR, "Fix disph/h: {} {} in this run", count->total, count->what);
 }
 
 double FixDISPHH::compute_vector(int n)
 {
   if (n == 0) return mean_iterations;
-  if (n == 1) return static_cast<double>(nonconverged_run);
+  if (n == 1) return static_cast<double>(nonconverged_run.total);
   if (n == 4) return hcap;
   if (n == 7) return list_seconds;
   if (n == 8) return solve_seconds;
+  if (n == 9) return static_cast<double>(clamped_now);
+  if (n == 10) return static_cast<double>(clamped_run.total);
   if (n == 5 || n == 6) {    // list entries and interacting pairs per particle
     const double local = n == 5 ? static_cast<double>(support_list.size())
                                 : static_cast<double>(interacting_pairs);

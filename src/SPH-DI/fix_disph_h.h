@@ -85,7 +85,9 @@ class FixDISPHH : public Fix {
   double maxfail;       // fraction of non-converged solves that stops the run
   double cflcheck;      // warn when dt > cflcheck x the Courant limit (0: no check)
   bigint cfl_violations = 0;
+  bool overflow_clamp = false;    // a particle that needs h > hcap keeps hcap (else: error)
   double hcap;          // largest h allowed this run (support 2 hcap = pair cutoff)
+  double hstart = 0.0;  // largest h at the start of the run (0 with hmax)
   int want_signal_velocity;
   int comm_mode;
 
@@ -101,14 +103,30 @@ class FixDISPHH : public Fix {
   int ncandidates = 0;
   std::vector<double> cand_r, cand_xt;
 
+  // a condition counted over a run: warned once at its first occurrence, the
+  // total reported at the end of the run
+  struct RunCount {
+    const char *what;    // "<total> <what> in this run"
+    bigint total = 0;
+    bool warned = false;
+    void reset()
+    {
+      total = 0;
+      warned = false;
+    }
+  };
+  template <typename Message> void count_in_run(RunCount &count, bigint n, Message first_warning);
+
   // run statistics
-  bigint nonconverged_run;    // particle solves that hit maxiter this run
-  int warned_nonconverged;
+  RunCount nonconverged_run{"particle smoothing-length solves did not converge"};
+  RunCount clamped_run{"particle-steps were held at the smoothing-length limit (overflow clamp)"};
+  bigint clamped_now = 0;       // particles held at hcap in the most recent solve
   double mean_iterations;
   double list_seconds, solve_seconds;    // time spent building the list and solving, this run
 
   void compute_sums(int setup);
   void check_time_step(int nlocal);
+  [[noreturn]] void overflow_error(bigint count, double h_needed);
   void compute_weights(int nall);
   void build_list(int nlocal, int nall);
   int solve_h(int i, bigint &iterations, double &h_needed);

@@ -220,3 +220,68 @@ def test_cfl_steps_end_on_the_dump_times(tmp_path, every):
     assert np.abs(t - 0.0013 * k).max() <= 1e-15
     off = np.array(times["no"][1:]) - 0.0013 * np.arange(1, len(times["no"]))
     assert off.max() > 1e-6
+
+
+@pytest.mark.parametrize("dim,nside,nngb,hmax", [(2, 12, 20, 0.12), (3, 7, 40, 0.17)])
+@pytest.mark.parametrize("formulation", ["disph", "ssph"])
+def test_clamped_h_forces_are_the_fixed_h_gradient(dim, nside, nngb, hmax, formulation):
+    """fix disph/h overflow clamp: the free-surface particles of a gas cube in open
+    space cannot reach NNGB below hmax and keep h = hmax.  Their h then does not
+    depend on the positions, so their grad-h factor is 0 and the force is the
+    Lagrangian one with those h fixed: m_k a_k = sum_j P_j dV_j/dr_k (x_j fixed,
+    dV = m/rho), checked by central differences of the volume elements LAMMPS
+    computes after displacing atom k.  The grad-h factor of a solved h would be
+    wrong there by ~10-40 % of the largest force (the reference below); momentum,
+    energy and angular momentum stay conserved to round-off."""
+    x = S.perturbed_lattice(nside, dim, jitter=0.2, seed=3)
+    N = len(x)
+    rng = np.random.default_rng(3)
+    v = rng.normal(0, 0.3, (N, 3))
+    v[:, dim:] = 0
+    mass = np.full(N, 1.0 / N)
+    esph = mass * rng.uniform(1, 2, N)
+    periodic = (False, False, dim == 2)
+    lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), periodic=periodic, nngb=nngb,
+                  pair=f"disph {formulation} viscosity 0 0 gradient exact",
+                  fix_h_extra=f"tol 1e-12 hmax {hmax} overflow clamp")
+    st = S.run0(lmp)
+    clamped = st["h"] == hmax
+    assert 0 < clamped.sum() < N // 2
+    assert lmp.extract_fix("h", 0, 1, 9) == clamped.sum()     # vector element 10
+    assert np.all(st["grad_h_factor"][clamped] == 0.0)
+    r = ref.evaluate(st["x"], st["v"], mass, esph, np.full(N, GAMMA), st["h"], dim, (1, 1, 1), periodic,
+                     formulation, tc92=False)
+    assert np.all(r["measure"][clamped] < nngb)
+    assert np.abs(r["measure"][~clamped] / nngb - 1).max() <= 1e-12
+
+    f, scale = st["f"], np.abs(st["f"]).max()
+    assert np.abs(f.sum(0)).max() <= 1e-10 * np.abs(f).sum()
+    torque = np.cross(st["x"], f)
+    assert np.abs(torque.sum(0)).max() <= 1e-10 * np.abs(torque).sum()
+    energy_rate = (st["v"] * f).sum() + st["desph"].sum()
+    assert abs(energy_rate) <= 1e-10 * (np.abs(st["v"] * f).sum() + np.abs(st["desph"]).sum())
+
+    separation = np.linalg.norm(st["x"][:, None, :] - st["x"][None, :, :], axis=-1)
+    near = ~clamped & (separation[:, clamped] < 2 * hmax).any(1)
+    inner = ~clamped & ~near
+    picks = [np.flatnonzero(clamped)[0], np.flatnonzero(near)[0], np.flatnonzero(inner)[0]]
+    # the solved-h grad-h factor at the clamped particles changes these forces
+    # (and only these): the check below can tell the two apart
+    assert np.abs(r["force"][picks[:2]] - f[picks[:2]]).max() > 0.05 * scale
+    assert np.abs(r["force"][inner] - f[inner]).max() <= 1e-12 * scale
+
+    lmp.command("dump probe all custom 1 /dev/null c_state[1]")
+    eps = 1e-5
+    for k in picks:
+        for d in range(dim):
+            volume = {}
+            for sign in (1, -1):
+                i = int(np.flatnonzero(lmp.numpy.extract_atom("id") == k + 1)[0])
+                lmp.numpy.extract_atom("x")[i, d] = st["x"][k, d] + sign * eps
+                lmp.command("run 0 post no")
+                volume[sign] = mass / S.state(lmp)["rho"]
+            i = int(np.flatnonzero(lmp.numpy.extract_atom("id") == k + 1)[0])
+            lmp.numpy.extract_atom("x")[i, d] = st["x"][k, d]
+            gradient = np.sum(st["pressure"] * (volume[1] - volume[-1])) / (2 * eps)
+            assert abs(gradient - f[k, d]) <= 1e-7 * scale, (k, d, gradient, f[k, d])
+    lmp.close()

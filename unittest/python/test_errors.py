@@ -131,7 +131,10 @@ DT = "fix i all sph\nfix dt all disph/dt {}"
     (dict(fix="fix h all disph/h 32 hmin -1"), r"hmin must be >= 0, got -1"),
     (dict(fix="fix h all disph/h 32 hmin 1 hmax 0.5"), r"hmin 1 must be smaller than hmax 0.5"),
     (dict(fix="fix h all disph/h 32 hmax 0.1"),
-     r"64 particles need a smoothing length above the limit 0.1 at step 0"),
+     r"64 particles need a smoothing length above the limit 0.1 at step 0 \(the largest about "
+     r"[\d.]+\); give hmax >= [\d.]+, or overflow clamp"),
+    (dict(fix="fix h all disph/h 32 overflow stop"), r"overflow must be error or clamp, got stop"),
+    (dict(fix="fix h all disph/h 32 overflow"), r"keyword 'overflow' needs a value"),
     (dict(integrate=DT.format("0")), r"CFL must be in \(0,1\], got 0"),
     (dict(integrate=DT.format("1.5")), r"CFL must be in \(0,1\], got 1.5"),
     (dict(integrate=DT.format("0.3 dtmin -1")), r"dtmin must be >= 0, got -1"),

@@ -1,5 +1,7 @@
 """fix disph/h: the smoothing-length constraint on a strongly non-uniform particle
 set, the neighbour search, and its limits (issue 3, item 2)."""
+import re
+
 import numpy as np
 import pytest
 
@@ -98,3 +100,76 @@ def test_hmin_is_a_floor_not_a_failure():
     lmp.close()
     assert np.all(st["h"] == 0.2)
     assert nonconverged == 0
+
+
+def free_surface_square(seed=3):
+    """A 12 x 12 jittered square of gas in open 2-D space: the edge particles need
+    about 1.3 times the interior h (half their support is empty)."""
+    x = S.perturbed_lattice(12, 2, jitter=0.2, seed=seed)
+    N = len(x)
+    mass = np.full(N, 1.0 / N)
+    return x, mass, mass * 1.5, np.full(N, 1.0)
+
+
+def test_overflow_error_says_which_hgrow_or_hmax_holds():
+    """The default hgrow 1.25 is too small for a free surface at the start; the
+    error gives the h needed against the largest h at the start and an hgrow and
+    an hmax that hold it, and both do."""
+    x, mass, esph, rho = free_surface_square()
+    N = len(x)
+    build = lambda extra: S.build(x, np.zeros((N, 3)), mass, esph, 2, (1, 1, 1), periodic=(False, False, True),
+                                  nngb=20, rho_guess=rho, fix_h_extra=extra)
+    lmp = build("")
+    with pytest.raises(Exception) as info:
+        lmp.command("run 0 post no")
+    lmp.close()
+    m = re.search(r"Fix disph/h: (\d+) particles need a smoothing length above the limit (\S+) at step 0 "
+                  r"\(the largest about (\S+) = (\S+) x the largest h at the start of the run\); "
+                  r"give hgrow >= (\S+) or hmax >= (\S+), or overflow clamp", str(info.value))
+    assert m, str(info.value)
+    count, limit, needed, ratio, hgrow, hmax = int(m[1]), *map(float, m.groups()[1:])
+    h0 = 0.5 * np.sqrt(20 / (np.pi * N))      # the estimate from rho: V_D (2h)^D n = NNGB
+    assert limit == pytest.approx(1.25 * h0, rel=1e-5)
+    assert needed == pytest.approx(ratio * h0, rel=5e-3)
+    assert 1.25 < ratio < 1.6 and 0 < count < N
+    assert hgrow == np.ceil(10 * 1.05 * ratio) / 10 and hmax >= 1.05 * needed
+    for extra in (f"hgrow {hgrow}", f"hmax {hmax}"):
+        lmp = build(extra)
+        st = S.run0(lmp)
+        lmp.close()
+        assert st["h"].max() < (hmax if "hmax" in extra else hgrow * h0)
+
+
+def test_overflow_clamp_holds_h_at_the_limit_and_counts(tmp_path):
+    """overflow clamp: the particles that need h above the limit keep h = hcap and
+    the neighbours they have (N(hcap) < NNGB), counted per step (vector element
+    10) and per run (11); one warning with the count, the total at the end.
+    (hmax: with hgrow every run would re-derive a larger cap from the clamped h.)"""
+    x, mass, esph, rho = free_surface_square()
+    N = len(x)
+    h0 = 0.5 * np.sqrt(20 / (np.pi * N))
+    lmp = S.build(x, np.zeros((N, 3)), mass, esph, 2, (1, 1, 1), periodic=(False, False, True), nngb=20,
+                  rho_guess=rho, fix_h_extra=f"hmax {float(1.2 * h0)!r} overflow clamp")
+    log = tmp_path / "log.lammps"
+    lmp.command(f"log {log}")
+    st = S.run0(lmp)
+    hcap = lmp.extract_fix("h", 0, 1, 4)
+    clamped = st["h"] == hcap
+    count = int(clamped.sum())
+    assert 0 < count < N and lmp.extract_fix("h", 0, 1, 9) == count
+    r = ref.evaluate(st["x"], st["v"], mass, esph, np.full(N, 5 / 3), st["h"], 2, (1, 1, 1),
+                     (False, False, True), "disph")
+    assert np.all(r["measure"][clamped] < 20)
+    assert np.abs(r["measure"][~clamped] / 20 - 1).max() <= 1e-4
+    assert np.array_equal(st["neighbors"][clamped].astype(int), r["neighbors"][clamped])
+    assert np.all(st["grad_h_factor"][clamped] == 0.0)
+    # at rest and with a tiny step, 1 setup + 3 steps solve the same particles
+    lmp.command("run 3")
+    assert lmp.extract_fix("h", 0, 1, 10) == 4 * count
+    lmp.close()
+    text = log.read_text()
+    assert re.search(rf"WARNING: Fix disph/h: {count} particles need a smoothing length above the limit "
+                     rf"{hcap:.6g} at step 0 \(the largest about \S+\): held at the limit with the neighbours "
+                     r"they have \(overflow clamp\) \(further occurrences counted", text)
+    assert (f"WARNING: Fix disph/h: {4 * count} particle-steps were held at the smoothing-length limit "
+            "(overflow clamp) in this run") in text
