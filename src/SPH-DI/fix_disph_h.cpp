@@ -98,6 +98,9 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
       if (mode != "error" && mode != "clamp")
         error->all(FLERR, "Fix disph/h: overflow must be error or clamp, got {}", val);
       overflow_clamp = mode == "clamp";
+    } else if (kw == "kappamax") {
+      kappamax = utils::numeric(FLERR, val, false, lmp);
+      if (!(kappamax > 1.0)) error->all(FLERR, "Fix disph/h: kappamax must be > 1, got {}", val);
     } else {
       error->all(FLERR, "Fix disph/h: unknown keyword '{}'", kw);
     }
@@ -111,7 +114,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   maxexchange = 1;
   comm_forward = 4;
   vector_flag = 1;
-  size_vector = 11;
+  size_vector = 12;
   extvector = 0;
   global_freq = 1;
 
@@ -166,6 +169,7 @@ void FixDISPHH::init()
                nngb, self, Kernel::name(kern.type()), dim);
   nonconverged_run.reset();
   clamped_run.reset();
+  illconditioned_run.reset();
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
 }
@@ -592,6 +596,7 @@ void FixDISPHH::compute_sums(int /*setup*/)
   });
   mean_iterations = atom->natoms > 0 ? static_cast<double>(global[2]) / atom->natoms : 0.0;
   if (cflcheck > 0.0) check_time_step(nlocal);
+  check_conditioning(nlocal);
 
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, need_switch ? 4 : 3);
@@ -633,6 +638,32 @@ void FixDISPHH::overflow_error(bigint count, double h_needed)
              count, hcap, update->ntimestep, h_needed, hmax_needed);
 }
 
+/* kappa_i = 1/(n_i dV_i) = y_i/(n_i x_i), the particles per volume element against
+   the number density: 1 for equal-mass SSPH. DISPH's dV = x/y collapses where a
+   cold particle's smoothed pressure comes from hot neighbours (kappa of 1e4-1e7
+   at a blast wave, doc/stability.md): warned when above kappamax */
+void FixDISPHH::check_conditioning(int nlocal)
+{
+  double kappa_local = 0.0;
+  bigint above_local = 0;
+  for (int i = 0; i < nlocal; i++) {
+    const double kappa = y[i] / (number_density[i] * x_weight[i]);
+    kappa_local = std::max(kappa_local, kappa);
+    if (kappa > kappamax) above_local++;
+  }
+  bigint above;
+  MPI_Allreduce(&kappa_local, &kappa_now, 1, MPI_DOUBLE, MPI_MAX, world);
+  MPI_Allreduce(&above_local, &above, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  // only the DISPH volume element is ill-conditioned this way (SSPH's is m/rho)
+  if (pair->scheme().formulation != SPHDI::Formulation::DISPH) return;
+  count_in_run(illconditioned_run, above, [&] {
+    return fmt::format("Fix disph/h: {} particles have a DISPH volume element with 1/(n dV) up "
+                       "to {:.3g} > kappamax = {} at step {} (cold particles next to hot ones); "
+                       "use pair_style disph disph exponent 0.1 (or ssph)",
+                       above, kappa_now, kappamax, update->ntimestep);
+  });
+}
+
 /* dt against the Courant limit min_i 2h_i / v_sig,i (v_sig = 2 c_i unless fix
    disph/dt has the signal velocities computed): warn, once per run, when dt exceeds
    cflcheck times it; later steps are counted and reported at the end of the run */
@@ -662,7 +693,7 @@ void FixDISPHH::post_run()
   if (cfl_violations > 1 && comm->me == 0)
     error->warning(FLERR, "Fix disph/h: the time step exceeded cflcheck times the Courant limit "
                           "on {} steps of this run", cfl_violations);
-  for (const RunCount *count : {&nonconverged_run, &clamped_run})
+  for (const RunCount *count : {&nonconverged_run, &clamped_run, &illconditioned_run})
     if (count->total > 0 && comm->me == 0)
       error->warning(FLERR, "Fix disph/h: {} {} in this run", count->total, count->what);
 }
@@ -676,6 +707,7 @@ double FixDISPHH::compute_vector(int n)
   if (n == 8) return solve_seconds;
   if (n == 9) return static_cast<double>(clamped_now);
   if (n == 10) return static_cast<double>(clamped_run.total);
+  if (n == 11) return kappa_now;
   if (n == 5 || n == 6) {    // list entries and interacting pairs per particle
     const double local = n == 5 ? static_cast<double>(support_list.size())
                                 : static_cast<double>(interacting_pairs);

@@ -86,6 +86,7 @@ class FixDISPHH : public Fix {
   double cflcheck;      // warn when dt > cflcheck x the Courant limit (0: no check)
   bigint cfl_violations = 0;
   bool overflow_clamp = false;    // a particle that needs h > hcap keeps hcap (else: error)
+  double kappamax = 100.0;        // warn when a DISPH 1/(n dV) exceeds it
   double hcap;          // largest h allowed this run (support 2 hcap = pair cutoff)
   double hstart = 0.0;  // largest h at the start of the run (0 with hmax)
   int want_signal_velocity;
@@ -120,12 +121,15 @@ class FixDISPHH : public Fix {
   // run statistics
   RunCount nonconverged_run{"particle smoothing-length solves did not converge"};
   RunCount clamped_run{"particle-steps were held at the smoothing-length limit (overflow clamp)"};
+  RunCount illconditioned_run{"particle-steps had a DISPH 1/(n dV) above kappamax"};
   bigint clamped_now = 0;       // particles held at hcap in the most recent solve
+  double kappa_now = 0.0;       // largest 1/(n dV) of the most recent solve
   double mean_iterations;
   double list_seconds, solve_seconds;    // time spent building the list and solving, this run
 
   void compute_sums(int setup);
   void check_time_step(int nlocal);
+  void check_conditioning(int nlocal);
   [[noreturn]] void overflow_error(bigint count, double h_needed);
   void compute_weights(int nall);
   void build_list(int nlocal, int nall);
