@@ -55,7 +55,7 @@ demo: plugin
 validate: plugin
 	$(PY) -m sphdi validate all --out out/validation
 	$(PY) -m sphdi.gravity evrard --n 10000 --t 3 --out out/gravity
-	$(PY) -m sphdi.extremes --out out/extremes
+	$(PY) -m sphdi extremes --out out/extremes
 
 bench: plugin
 	$(PY) bench/run.py --out out/bench

@@ -135,6 +135,15 @@ def print_metrics(name, n, dumps, t=None, dimension=None, lattice_kind="glass"):
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m sphdi", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    # python -m sphdi extremes [--quick] [--only TEST ...] ...: the stability envelope,
+    # the command line of sphdi.extremes passed on as it is
+    sub.add_parser("extremes", add_help=False,
+                   help="the stability envelope of doc/stability.md (options: python -m sphdi extremes --help)")
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["extremes"]:
+        from . import extremes
+
+        return extremes.main(argv[1:])
 
     def scheme_options(p):
         p.add_argument("--np", type=int, default=1, help="MPI ranks per run (default 1: in-process)")
