@@ -1,11 +1,12 @@
 """Stability envelope of SPH-DI: runs every extreme case and writes doc/stability.md.
 
-    python -m sphdi.extremes [--quick] [--out out/extremes] [--doc doc/stability.md]
-                             [--only TEST ... [--merge]] [--rewrite]
+    python -m sphdi extremes [--quick] [--out out/extremes] [--doc doc/stability.md]
+                             [--only TEST ... [--merge]] [--reuse] [--rewrite]
 
-Tests (``--only``): sedov, noh, contact, vacuum, resolution, long, timestep, scale;
-``--merge`` keeps the other tests' records of OUT/records.json, ``--rewrite``
-only rewrites the page from that file.
+(also ``python -m sphdi.extremes``).  Tests (``--only``): sedov, noh, contact,
+vacuum, resolution, long, timestep, scale; ``--merge`` keeps the other tests'
+records of OUT/records.json (or, without that file, of the page's table),
+``--rewrite`` only rewrites the page from OUT/records.json.
 The scenes are those of :mod:`sphdi.extreme_scenes`; each case is a LAMMPS input
 written by :func:`sphdi.run.input_script` (plus the extra dump columns, fix
 disph/h and pair keywords of :func:`case_script`) and run by the venv's ``lmp``
@@ -29,6 +30,8 @@ import numpy as np
 from . import lammps_data, run
 
 COLUMNS = "id type x y z vx vy vz c_rho c_e"
+FIX_H_STATS = "fix hstats all ave/time 1 1 1 f_h[10] f_h[11] f_h[12] file fix_h.txt format \" %.10g\""
+FIX_H_NAMES = ("step", "clamped", "clamped_run", "kappa")
 EXTRA_COLUMNS = "c_st[1] c_st[2] c_st[3] c_st[12] c_st[13]"   # h, n, P, neighbours, signal velocity
 
 
@@ -46,6 +49,7 @@ class Case:
     steps: int
     workdir: str
     returncode: int
+    fix_h: dict = None    # per step: clamped (now, run total) and max 1/(n dV) of fix disph/h
 
 
 def lmp_binary():
@@ -64,6 +68,8 @@ def case_script(scene, scheme, times, options=None, fix_h_extra="", timestep=Non
     text = run.input_script(scene, scheme, times, "scene.data", options)
     text = text.replace(COLUMNS, COLUMNS + " " + EXTRA_COLUMNS)
     text = text.replace("thermo_modify norm no flush yes", "thermo_modify norm no flush yes format float %.15g")
+    # fix disph/h's vector every step: particles held at the h limit (now, this run) and max 1/(n dV)
+    text = re.sub(r"^(fix h all disph/h .*)$", lambda m: m.group(1) + "\n" + FIX_H_STATS, text, flags=re.M)
     if pair_extra:
         text = re.sub(r"^(pair_style disph .*)$", lambda m: m.group(1) + " " + pair_extra, text, flags=re.M)
     if timestep is not None:
@@ -464,11 +470,14 @@ def plot_contact(entries, path):
 
 
 def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag="hmax 0.3",
-              figures=None):
+              figures=None, length=3.0):
+    """Ball of gas expanding into vacuum in the periodic box of side ``length``
+    (it must hold the vacuum front bound R0 + 2 c0 t/(gamma-1) and a support);
+    with ``overflow clamp`` the particles held at the h limit are counted."""
     from . import extreme_scenes
 
-    scene = extreme_scenes.blob(n=n, dimension=dimension, length=3.0)
-    workdir = os.path.join(out, "runs", f"blob{dimension}d_n{n}_{scheme}_{tag.replace(' ', '_')}")
+    scene = extreme_scenes.blob(n=n, dimension=dimension, length=length)
+    workdir = os.path.join(out, "runs", f"blob{dimension}d_n{n}_{scheme}_{tag.replace(' ', '_').replace(',', '')}")
     case = run_case(scene, scheme, [t_end], workdir, fix_h_extra=fix_h_extra)
     param = f"{dimension}-D, fix disph/h {tag}"
     bad, why = _failed(case)
@@ -491,10 +500,28 @@ def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag=
                "min P/P0": float(p.min() / scene.meta["pressure"]),
                "max rho/rho_kernel": float(ratio1.max()), "min rho/rho_kernel": float(ratio1.min()),
                "max 1/(n dV)": conditioning(s1, scene),
-               "h_max/h0": float(s1["c_st[1]"].max() / np.median(s0["c_st[1]"]))}
-    ok = numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2
+               "h_max/h0": float(s1["c_st[1]"].max() / np.median(s0["c_st[1]"])),
+               "median neighbours": float(np.median(s1["c_st[12]"]))}
+    clamped_end = 0
+    if case.fix_h is not None:
+        clamped_end = int(case.fix_h["clamped"][-1])
+        numbers.update({"clamped (max)": int(case.fix_h["clamped"].max()), "clamped (end)": clamped_end,
+                        "max 1/(n dV) (run)": float(case.fix_h["kappa"].max())})
+    # a gas whose particles have lost most of their neighbours is no longer resolved
+    nngb = run._nngb(scene, run.Options())
+    resolved = numbers["median neighbours"] >= 0.5 * nngb
+    ok = numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2 and resolved
     outcome = "accurate" if ok else "stable"
-    why = "" if ok else ("front faster than 2c/(gamma-1)" if numbers["r_out/bound"] > 1 else "energy error")
+    why = []
+    if numbers["r_out/bound"] > 1.0:
+        why.append("front faster than 2c/(gamma-1)")
+    if numbers["dE/E"] >= 1e-2:
+        why.append("energy error")
+    if not resolved:
+        why.append(f"unresolved: median {numbers['median neighbours']:g} neighbours (NNGB {nngb:g})")
+    if clamped_end:
+        why.append(f"{clamped_end} of {scene.n} particles held at the h limit at the end")
+    why = "; ".join(why)
     rec = record("vacuum", scheme, param, scene, case, outcome, why, numbers)
     if figures is not None:
         figures.append(("blob", dimension, scheme, s1, scene, t))
@@ -650,8 +677,17 @@ def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timest
 REUSE = False
 
 
+def _data_digest(workdir):
+    """sha1 of the run's data file (the scene is not in the script)."""
+    import hashlib
+
+    path = os.path.join(workdir, "scene.data")
+    return hashlib.sha1(open(path, "rb").read()).hexdigest() if os.path.exists(path) else None
+
+
 def _finished_before(script, workdir):
-    """(returncode, wall) of an earlier run of this very script in workdir, or None."""
+    """(returncode, wall) of an earlier run of this very script and data file in
+    workdir, or None."""
     try:
         with open(os.path.join(workdir, "in.run")) as fh:
             same = fh.read() == script
@@ -665,6 +701,8 @@ def _finished_before(script, workdir):
     if os.path.exists(meta):
         with open(meta) as fh:
             info = json.load(fh)
+        if info.get("data", _data_digest(workdir)) != _data_digest(workdir):
+            return None
         return info["returncode"], info["wall"], info.get("output", "")
     # a run of an earlier version of this module: the log tells how it ended
     times = re.findall(r"^Total wall time: (\d+):(\d+):(\d+)", log, flags=re.M)
@@ -685,7 +723,7 @@ def _execute(script, workdir, nprocs, timeout, times):
         rc, wall, out = earlier
     else:
         for name in os.listdir(workdir):
-            if name.startswith("dump.") or name in ("log.lammps", "case.json"):
+            if name.startswith("dump.") or name in ("log.lammps", "case.json", "fix_h.txt"):
                 os.remove(os.path.join(workdir, name))
         with open(os.path.join(workdir, "in.run"), "w") as fh:
             fh.write(script)
@@ -700,7 +738,7 @@ def _execute(script, workdir, nprocs, timeout, times):
             rc, out = -999, f"ERROR: timeout after {timeout} s"
         wall = time.perf_counter() - start
         with open(os.path.join(workdir, "case.json"), "w") as fh:
-            json.dump({"returncode": rc, "wall": wall, "output": out[-4000:]}, fh)
+            json.dump({"returncode": rc, "wall": wall, "output": out[-4000:], "data": _data_digest(workdir)}, fh)
     log_path = os.path.join(workdir, "log.lammps")
     log = open(log_path).read() if os.path.exists(log_path) else ""
     errors = [line.strip() for line in (log + "\n" + out).splitlines() if line.lstrip().startswith("ERROR")]
@@ -713,7 +751,20 @@ def _execute(script, workdir, nprocs, timeout, times):
     thermo = run._parse_thermo(log)
     steps = int(thermo["step"][-1]) if thermo else 0
     ok = rc == 0 and not errors and len(snapshots) == n_outputs + 1
-    return Case(ok, errors[0] if errors else None, warnings, snapshots, thermo, wall, steps, workdir, rc)
+    return Case(ok, errors[0] if errors else None, warnings, snapshots, thermo, wall, steps, workdir, rc,
+                _read_fix_h(os.path.join(workdir, "fix_h.txt")))
+
+
+def _read_fix_h(path):
+    """The columns of FIX_H_STATS (None when the run wrote none)."""
+    if not os.path.exists(path):
+        return None
+    with open(path) as fh:
+        lines = [line for line in fh if line.strip() and not line.startswith("#")]
+    if not lines:    # stopped at setup, before the first output
+        return None
+    rows = np.loadtxt(lines, ndmin=2)
+    return {name: rows[:, k] for k, name in enumerate(FIX_H_NAMES)}
 
 
 def longrun_case(dimension, n, steps, scheme, out):
@@ -846,6 +897,7 @@ SIZES = {
                  dt_factors=(0.001, 1, 2, 3, 5), dt_n=128),
 }
 KERNELS = (("cubic", ""), ("cubic", "exact"), ("wendland2", ""))
+BLOB_LONG_BOX = 10.0    # box side of the vacuum runs to t = 1: holds the front bound (4.1) and a support
 TESTS = ("sedov", "noh", "contact", "vacuum", "resolution", "long", "timestep", "scale")
 
 
@@ -899,7 +951,15 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
                               tag="hmax 0.3", figures=entries))
             for scheme, _ in CONTACT_SCHEMES[1:]:
                 add(blob_case(dim, cfg["blob"][dim], scheme, out, t_end=1.0, fix_h_extra="hmax 0.3",
-                              tag="hmax 0.3, to t = 1"))
+                              tag="hmax 0.3, to t = 1", length=BLOB_LONG_BOX))
+        # with overflow clamp to t = 1
+        for dim in (2, 3):
+            for extra, tag in (("overflow clamp", "overflow clamp"),
+                               ("hmax 0.3 overflow clamp", "hmax 0.3 overflow clamp")):
+                for scheme, _ in CONTACT_SCHEMES:
+                    add(blob_case(dim, cfg["blob"][dim], scheme, out, t_end=1.0, fix_h_extra=extra,
+                                  tag=f"{tag}, to t = 1", length=BLOB_LONG_BOX,
+                                  figures=entries if "hmax" in extra else None))
         if entries:
             plot_blob(entries, os.path.join(out, "blob.png"))
             figs["Expansion into vacuum"] = "blob.png"
@@ -978,8 +1038,13 @@ def table(records):
 REMEDIES = [
     (r"need a smoothing length above the limit",
      "a particle needs h above the cap of fix disph/h (free surface at the start, expansion into "
-     "vacuum, evacuated blast centre): give `hgrow` >= 2 or an explicit `hmax`, or continue in several "
-     "shorter runs (each run re-derives the cap)"),
+     "vacuum, evacuated blast centre): give the `hgrow` or `hmax` the message names; for an expansion "
+     "into vacuum use `overflow clamp` with an `hmax` (the outermost particles keep h = hmax and the "
+     "neighbours they have), or continue in several shorter runs (each run re-derives the cap)"),
+    (r"unresolved: median",
+     "`overflow clamp` with a cap far below what the expansion needs (the default `hgrow`, 1.25 x the "
+     "largest h per run): every particle ends held at the cap without neighbours, a ballistic cloud "
+     "(finite, energy conserved, no longer a fluid); give the `hmax` the expanded gas needs"),
     (r"internal energy esph = -",
      "u < 0 after a step: the energy equation overshot (time step above the CFL limit, or the DISPH "
      "grad-h term at a strong shock); lower the CFL factor, or use `pair_style disph disph exponent 0.1` "
@@ -999,6 +1064,35 @@ REMEDIES = [
 ]
 
 
+def records_from_page(path):
+    """The records and figures of a page written by :func:`write_doc`, read back
+    from its "Measured numbers" table (numbers as the page prints them), for
+    ``--merge`` without OUT/records.json."""
+    with open(path) as fh:
+        text = fh.read()
+    section = text.split("## Measured numbers", 1)[1].split("\n## ", 1)[0]
+    records = []
+    for line in section.splitlines()[3:]:
+        if not line.startswith("| "):
+            continue
+        test, scheme, param, n, cell, numbers, steps, wall = line[2:-2].split(" | ")
+        cell, *warnings = cell.split("; WARNING: ")
+        for word, outcome in (("**accurate**", "accurate"), ("stable, inaccurate", "stable"), ("**failed**", "failed")):
+            if cell.startswith(word):
+                why = cell[len(word):].lstrip(": ")
+                if outcome == "accurate" and why:
+                    why = why[1:-1]    # "(...)"
+                break
+        else:
+            raise ValueError(f"{path}: no outcome in {cell!r}")
+        values = dict(item.rsplit(" ", 1) for item in numbers.split("; ") if item)
+        records.append(dict(test=test, scheme=scheme, param=param, N=int(n), outcome=outcome, why=why,
+                            numbers=values, wall=0.0 if wall == "-" else float(wall), steps=int(steps),
+                            error=f"ERROR: {why}" if outcome == "failed" else None, warnings=warnings))
+    figures = dict(re.findall(r"^- (.+): `[^`]*/([^/`]+)`$", text.split("## Figures", 1)[-1], flags=re.M))
+    return {"records": records, "figures": figures}
+
+
 def findings(records):
     out = []
     for pattern, text in REMEDIES:
@@ -1009,16 +1103,36 @@ def findings(records):
     return "\n".join(out) if out else "- none"
 
 
+def clamp_summary(records):
+    """The sentence of the advice on the vacuum runs with hmax and overflow clamp."""
+    runs = [r for r in records if r["test"] == "vacuum" and "hmax" in r["param"] and "clamp" in r["param"]]
+    if not runs:
+        return "the outermost particles keep h = hmax (not measured at this size)."
+    ok = [r for r in runs if r["outcome"] == "accurate"]
+    if not ok:
+        return "the runs to t = 1 did not stay accurate (see the table)."
+    value = lambda r, key: float(r["numbers"][key])
+    span = lambda key: f"{_fmt(min(value(r, key) for r in ok))}-{_fmt(max(value(r, key) for r in ok))}"
+    held = [value(r, "clamped (end)") / r["N"] for r in ok]
+    return (f"{len(ok)} of {len(runs)} runs to t = 1 (2-D and 3-D, both schemes) stay accurate, with an "
+            f"energy error of {span('dE/E')}, r_out/bound {span('r_out/bound')}, h up to "
+            f"{span('h_max/h0')} h0, and {min(held):.0%}-{max(held):.0%} of the particles (the outermost) "
+            f"held at hmax at the end while the median particle keeps {span('median neighbours')} "
+            "neighbours.")
+
+
 def write_doc(records, figs, path, size, out):
     cfg = SIZES[size]
     rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
-    lines = [DOC_HEAD.format(size=size, command="python -m sphdi.extremes" + (" --quick" if size == "quick" else "")),
+    lines = [DOC_HEAD.format(size=size, command="python -m sphdi extremes" + (" --quick" if size == "quick" else "")),
              "", "## The envelope", "", summary(records), "",
              "## Measured numbers", "", table(records), "",
-             "## What failed, and what to do", "", findings(records), "", DOC_ADVICE, "",
+             "## What failed, and what to do", "", findings(records), "",
+             DOC_ADVICE.format(clamp_summary=clamp_summary(records)), "",
              DOC_NOTES.format(**{k: v for k, v in cfg.items() if not isinstance(v, dict)},
                               sedov2=cfg["sedov"][2], sedov3=cfg["sedov"][3], noh2=cfg["noh"][2],
-                              noh3=cfg["noh"][3], blob2=cfg["blob"][2], blob3=cfg["blob"][3]), ""]
+                              noh3=cfg["noh"][3], blob2=cfg["blob"][2], blob3=cfg["blob"][3],
+                              blob_box=BLOB_LONG_BOX), ""]
     if figs:
         lines += ["## Figures", "", f"Written to `{out}/` (not in the repository):", ""]
         lines += [f"- {name}: `{rel}/{file}`" for name, file in figs.items()]
@@ -1033,7 +1147,8 @@ Where each scheme stays stable and accurate at the extremes (strong shocks, huge
 density contrasts, vacuum, resolution and time-step extremes, long runs), and how
 the code fails where it does.  This page is written by `{command}`
 (size *{size}*; the full size is not run in CI, `make test` asserts the reduced
-size in `unittest/python/test_extremes.py`).  Every run is a LAMMPS input script
+size in `unittest/python/test_extremes.py`; `--only TEST ... --merge` reruns
+some tests and keeps the other rows).  Every run is a LAMMPS input script
 (`in.run`) kept under `out/extremes/runs/`.
 
 Schemes: `ssph` = `pair_style disph ssph`, `disph` = `pair_style disph disph`,
@@ -1058,9 +1173,20 @@ What the code does at the extremes (all of it visible in the table):
   step on a non-finite force or energy rate.  No case above propagated a NaN:
   every failure is one of these messages or a message about h.
 - Smoothing lengths: a particle that needs h above the cap stops the run with
-  the count and the h needed; solves that miss the tolerance are counted, warned
-  once, and stop the run beyond the fraction *maxfail*; a cap whose neighbour
-  cutoff exceeds twice the periodic box length is refused at the start.
+  the count, the h needed (in units of the largest h at the start of the run)
+  and the `hgrow` and `hmax` that would hold it (`overflow error`, the default);
+  with `overflow clamp` it keeps h = the cap and the neighbours it has, with the
+  grad-h factor of a fixed h (A_i = 0: the forces stay the gradient of the
+  thermal energy, momentum and energy are conserved to round-off), counted every
+  step (fix disph/h vector elements 10 and 11) and warned once per run with the
+  count.  Solves that miss the tolerance are counted, warned once, and stop the
+  run beyond the fraction *maxfail*; a cap whose neighbour cutoff exceeds twice
+  the periodic box length is refused at the start.
+- Conditioning: fix disph/h computes kappa = 1/(n dV) every step (vector element
+  12; the "max 1/(n dV)" columns) and, for DISPH, warns once per run with the
+  count of particles above `kappamax` (default 100), naming `exponent 0.1`.  The
+  Sedov start has kappa up to ~5e7 in DISPH (2.5 with exponent 0.1); every other
+  case above stays below 14 (Noh), contacts and vacuum below 2.
 - Time step: fix disph/h warns once per run (keyword *cflcheck*, default 1) when
   dt exceeds the Courant limit min 2h/v_sig, and counts the steps that do (the
   time-step rows above show the warning).
@@ -1073,12 +1199,15 @@ Advice, from the measurements:
   (their smoothed pressure is that of the hot neighbours), which pushes the gas
   ahead of the shock or drives u negative.
 - Free surfaces and vacuum: the default `hgrow 1.25` is too small for the outer
-  layer of a gas with a free surface (it needs ~1.3 h of the interior at the
-  start); use `hgrow 2` or an explicit `hmax`.  An expansion into vacuum runs until
-  its outermost particles need h above the cap, then stops with that message:
-  continue in shorter runs (each run re-derives the cap) or give a larger `hmax`
-  (up to the box: a neighbour cutoff beyond twice the periodic box length is
-  refused, it would multiply the ghost atoms without bound).
+  layer of a gas with a free surface (it needs 1.30-1.33 h of the interior at the
+  start; the error says `hgrow >= 1.4`).  With a fixed `hmax` an expansion into
+  vacuum runs until its outermost particles need h above it (t ~ 0.3-0.4 for
+  hmax 0.3 here), then stops with that message.  Give `hmax` with `overflow clamp`: {clamp_summary}
+  Clamping at the default cap (`hgrow 1.25`, re-derived per run) instead leaves
+  every particle without neighbours by t = 1 (a ballistic cloud, recorded as
+  unresolved).  A larger `hmax` is limited by the box: a neighbour cutoff beyond
+  twice the periodic box length is refused (it would multiply the ghost atoms
+  without bound).
 - Contacts: DISPH keeps the pressure exact across any mass ratio at equal
   spacing (SSPH's blip is 100-400 % there).  With equal masses, where the
   spacing and h jump across the contact by ratio^(1/D), DISPH's blip is several
@@ -1135,12 +1264,17 @@ dt = the CFL step (first and smallest).  Accurate: blip < 5 % and corner
 retention >= 0.5.
 
 **Vacuum** (`blob`).  Ball of radius 1/4, rho = P = 1, vacuum around it (2-D n =
-{blob2}, 3-D n = {blob3}).  edge rho, P = median over the outer particle layer at
+{blob2}, 3-D n = {blob3}), periodic box of side 3 (side {blob_box:g} for the runs to t = 1,
+which must hold the front bound 4.1 and a support).  edge rho, P = median over the outer particle layer at
 t = 0 (kernel deficiency); r_out/bound = outermost radius against R0 + 2 c0 t/(gamma-1)
 (the vacuum front cannot be faster); rho/rho_kernel = the scheme's density over
 the kernel mass density (1 for SSPH; DISPH's volume element (gamma-1) m u / P
-against the particle distribution).  Accurate: r_out/bound <= 1 and energy
-error < 1 %.
+against the particle distribution); median neighbours = particles inside 2h at
+the end; clamped = particles held at the h limit by `overflow clamp` (largest
+count of a step, and at the end; fix disph/h vector element 10, every step);
+max 1/(n dV) (run) = the largest of fix disph/h's vector element 12 over the
+steps.  Accurate: r_out/bound <= 1, energy error < 1 % and a median of at least
+NNGB/2 neighbours.
 
 **Resolution** (`nngb_case`, `graded_disc`).  NNGB from 16 to 200 in 3-D: uniform
 gas at rest on an fcc lattice (n = {nngb_n}) jittered by 0.15 spacings, Balsara
@@ -1167,7 +1301,7 @@ in units of the sound speed for any k that the floating-point range allows."""
 def main(argv=None):
     import argparse
 
-    parser = argparse.ArgumentParser(prog="python -m sphdi.extremes", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m sphdi extremes", description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="the reduced sizes of the tests")
     parser.add_argument("--out", default="out/extremes", help="run directories and figures")
     parser.add_argument("--doc", default="doc/stability.md", help="the page to write ('' = none)")
@@ -1193,9 +1327,12 @@ def main(argv=None):
     REUSE = args.reuse
     print(f"SPH-DI stability envelope, size {size}, output in {args.out}")
     records, figs = run_all(size, args.out, args.only)
-    if args.merge and args.only and os.path.exists(saved):
-        with open(saved) as fh:
-            old = json.load(fh)
+    if args.merge and args.only and (os.path.exists(saved) or (args.doc and os.path.exists(args.doc))):
+        if os.path.exists(saved):
+            with open(saved) as fh:
+                old = json.load(fh)
+        else:
+            old = records_from_page(args.doc)
         if isinstance(old, list):
             old = {"records": old}
         redone = {r["test"] for r in records}

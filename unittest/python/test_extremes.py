@@ -6,6 +6,7 @@ blob 2-D 802; NNGB 1728; graded disc 4544; glass 1024; Sod 1218.  Every LAMMPS
 run is a separate `lmp` process (sphdi.extremes.run_case), so a LAMMPS error
 ends only that case and its message is checked.
 """
+import os
 import re
 
 import numpy as np
@@ -159,12 +160,74 @@ def test_vacuum_expansion(out):
         assert rec["numbers"]["r_out/bound"] <= 1.0
         assert rec["numbers"]["dE/E"] < 1e-2
         assert rec["numbers"]["min P/P0"] > 0.0
-    # with the default hgrow a free surface needs more than the cap at the start:
-    # a clear error, or (once the cap adapts) a finished run
+    # with the default hgrow the free surface needs 1.3 x the interior h at the
+    # start, more than the cap: the error says which hgrow or hmax would do
     rec = extremes.blob_case(2, 64, "disph", out, t_end=0.05, fix_h_extra="", tag="defaults")
     no_nan(rec)
-    if rec["outcome"] == "failed":
-        assert "need a smoothing length above the limit" in rec["why"]
+    assert rec["outcome"] == "failed"
+    assert re.search(r"need a smoothing length above the limit \S+ at step 0 \(the largest about \S+ = "
+                     r"1\.3\d* x the largest h at the start of the run\); give hgrow >= 1\.4 or hmax >= \S+, "
+                     r"or overflow clamp", rec["why"]), rec["why"]
+
+
+@pytest.mark.parametrize("scheme", ["ssph", "disph"])
+def test_vacuum_expansion_with_overflow_clamp_to_t1(out, scheme):
+    """overflow clamp: the outermost particles keep h = hmax once they would need
+    more; the expansion runs to t = 1 (the box holds the front), conserving energy,
+    with the held particles counted and warned once per run."""
+    rec = extremes.blob_case(2, 64, scheme, out, t_end=1.0, fix_h_extra="hmax 0.3 overflow clamp",
+                             tag="hmax 0.3 overflow clamp, to t = 1", length=extremes.BLOB_LONG_BOX)
+    print(rec)
+    no_nan(rec)
+    assert rec["outcome"] == "accurate", rec["why"]
+    numbers = rec["numbers"]
+    assert numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2
+    assert 0 < numbers["clamped (max)"] < rec["N"] // 2
+    assert numbers["median neighbours"] >= 10
+    assert any(re.match(r"Fix disph/h: \d+ particles need a smoothing length above the limit 0.3 at step \d+ "
+                        r"\(the largest about \S+\): held at the limit", w) for w in rec["warnings"]), rec
+    assert any(re.match(r"Fix disph/h: \d+ particle-steps were held at the smoothing-length limit", w)
+               for w in rec["warnings"]), rec
+
+
+def test_vacuum_expansion_with_clamp_at_the_default_cap_decouples(out):
+    """overflow clamp with the default hgrow: the cap (1.25 x h0 per run) holds every
+    particle of the expanding gas, which ends with no neighbours at all: finite and
+    energy-conserving, but not a fluid any more, and the record says so."""
+    rec = extremes.blob_case(2, 64, "disph", out, t_end=1.0, fix_h_extra="overflow clamp",
+                             tag="overflow clamp, to t = 1", length=extremes.BLOB_LONG_BOX)
+    print(rec)
+    no_nan(rec)
+    assert rec["outcome"] == "stable"
+    assert rec["numbers"]["dE/E"] < 1e-2
+    assert rec["numbers"]["clamped (end)"] == rec["N"]
+    assert rec["why"].startswith("unresolved: median 0 neighbours (NNGB 20)")
+
+
+def test_ill_conditioned_disph_volume_element_warns(out):
+    """kappa = 1/(n dV) (1 in equal-mass SSPH): at the Sedov energy deposit the
+    cold particles next to the hot ones get kappa ~1e6 in DISPH: one warning with
+    their count (the count of the dump), naming the remedy; exponent 0.1 and a
+    uniform gas stay near 1 and do not warn."""
+    from sphdi import run, scenes
+
+    blast = extreme_scenes.sedov(n=32, dimension=2)
+    uniform = scenes.uniform(n=32, dimension=2, lattice_kind="hex", jitter=0.1, seed=5)
+    for scene, extra, warns in ((blast, "", True), (blast, "exponent 0.1", False), (uniform, "", False)):
+        case = extremes.run_steps(scene, "disph", 0, os.path.join(out, "runs", f"kappa_{scene.meta['name']}{extra.replace(' ', '')}"),
+                                  pair_extra=extra, fix_h_extra="hmax 0.15")
+        s0 = case.snapshots[0]
+        kappa = s0["c_rho"] / (run._mass_by_type(scene)[s0["type"].astype(int)] * s0["c_st[2]"])
+        assert case.fix_h["kappa"][0] == pytest.approx(kappa.max(), rel=1e-6)
+        found = [w for w in case.warnings if "kappamax" in w]
+        if not warns:
+            assert kappa.max() < 3 and not found, found
+            continue
+        above = int(np.sum(kappa > 100))
+        assert above > 0 and kappa.max() > 1e5
+        assert any(re.search(rf"WARNING: Fix disph/h: {above} particles have a DISPH volume element with "
+                             r"1/\(n dV\) up to \S+ > kappamax = 100 at step 0 \(cold particles next to hot "
+                             r"ones\); use pair_style disph disph exponent 0.1 \(or ssph\)", w) for w in found), found
 
 
 def test_pairing_instability(out):
@@ -225,3 +288,23 @@ def test_table_and_command_line(tmp_path):
     text = doc.read_text()
     assert "| test | scheme | parameter | N | outcome | measured | steps | wall (s) |" in text
     assert len(re.findall(r"^\| long run \| (ssph|disph) \|", text, flags=re.M)) == 2
+
+
+def test_merge_into_the_page_without_records(tmp_path):
+    """python -m sphdi extremes --only TEST --merge without OUT/records.json: the
+    rows of the other tests are read back from the page itself and kept as they
+    were; the rerun test's rows are replaced."""
+    from sphdi.__main__ import main as sphdi_main
+
+    page = tmp_path / "stability.md"
+    text = open(os.path.join(os.path.dirname(__file__), "..", "..", "doc", "stability.md")).read()
+    page.write_text(text)
+    rows = lambda t, test: [line for line in t.splitlines() if line.startswith(f"| {test} | ") and "| N |" not in line]
+    assert sphdi_main(["extremes", "--quick", "--only", "long", "--merge", "--out", str(tmp_path / "out"),
+                       "--doc", str(page)]) == 0
+    new = page.read_text()
+    for test in ("sedov", "noh", "contact", "vacuum", "resolution", "time step", "energy scale"):
+        assert rows(new, test) == rows(text, test) and rows(new, test), test
+    assert len(re.findall(r"^\| long run \| (ssph|disph) \| 2-D glass", new, flags=re.M)) == 2
+    assert "3-D glass" not in "".join(rows(new, "long run"))
+    assert "This page is written by `python -m sphdi extremes --quick`" in new
