@@ -672,7 +672,7 @@ def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timest
     return _execute(script, workdir, 1, timeout, None)
 
 
-# with REUSE set (python -m sphdi.extremes --reuse), a run directory whose in.run is
+# with REUSE set (python -m sphdi extremes --reuse), a run directory whose in.run is
 # the same script and whose log shows that LAMMPS ended is read back, not rerun
 REUSE = False
 

@@ -1,5 +1,5 @@
 """Stability at the extremes, at reduced size (issue 6): the assertions behind
-doc/stability.md, whose full-size table `python -m sphdi.extremes` writes.
+doc/stability.md, whose full-size table `python -m sphdi extremes` writes.
 
 Sizes (particles): Sedov 2-D 4080, 3-D 32000; Noh 2-D 7218; square 1024;
 blob 2-D 802; NNGB 1728; graded disc 4544; glass 1024; Sod 1218.  Every LAMMPS
@@ -282,7 +282,7 @@ def test_disph_is_scale_free_over_the_float_range(out, exponent10):
 
 
 def test_table_and_command_line(tmp_path):
-    """python -m sphdi.extremes writes the table with one row per case."""
+    """python -m sphdi extremes writes the table with one row per case."""
     doc = tmp_path / "stability.md"
     assert extremes.main(["--quick", "--only", "long", "--out", str(tmp_path / "out"), "--doc", str(doc)]) == 0
     text = doc.read_text()
