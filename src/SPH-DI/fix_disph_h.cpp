@@ -368,6 +368,7 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
   double lo = hmin, hi = hcap;
   bool hi_valid = false;
   int status = 1;
+  bool at_floor = false;    // held at hmin with more than NNGB neighbours
   int it = 0;
   // the first evaluation is the full set of sums at the previous step's h, which
   // usually meets the tolerance already: then nothing else is summed
@@ -377,6 +378,7 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
     if (it > 0) f = measure(hh, dn) - nngb;
     if (std::fabs(f) <= tol * nngb || (f > 0.0 && hh <= hmin)) {    // hmin is a floor
       status = 0;
+      at_floor = std::fabs(f) > tol * nngb;
       break;
     }
     if (f < 0.0)
@@ -401,13 +403,14 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
   }
   iterations += std::min(it + 1, maxiter);
   if (it > 0) particle_sums(i, hh, dn);
-  // held at the cap (overflow clamp; otherwise the run stops): the force follows
+  // held at the cap (overflow clamp; otherwise the run stops) or at the floor: the force follows
   // from dy_i/dr_k = sum_j x_j grad_k W_ij(h_i) + dy_i/dh_i dh_i/dr_k, where the
   // constraint gives dh_i/dr_k = -(h_i/(D yt_i)) dyt_i/dr_k / (1 + h_i/(D yt_i) dyt_i/dh_i);
   // that second term is the A_i of f_ij = 1 - (xt_j/x_j) A_i. At h_i = hcap, h_i
   // does not depend on the positions: dh_i/dr_k = 0, so A_i = 0 and f_ij = 1
-  // (the pair force stays antisymmetric: momentum and energy are still conserved)
-  if (status == 2) grad_h_factor[i] = 0.0;
+  // (the pair force stays antisymmetric: momentum and energy are still conserved).
+  // The same holds for an h held at the floor hmin.
+  if (status == 2 || at_floor) grad_h_factor[i] = 0.0;
   if (velocity_needed) {
     const bool tc92 = kern.tc92();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {

@@ -270,8 +270,15 @@ def test_clamped_h_forces_are_the_fixed_h_gradient(dim, nside, nngb, hmax, formu
     assert np.abs(r["force"][picks[:2]] - f[picks[:2]]).max() > 0.05 * scale
     assert np.abs(r["force"][inner] - f[inner]).max() <= 1e-12 * scale
 
+    _assert_force_is_volume_gradient(lmp, st, mass, picks, dim, scale)
+    lmp.close()
+
+
+def _assert_force_is_volume_gradient(lmp, st, mass, picks, dim, scale, eps=1e-5):
+    """The Lagrangian force of the particles ``picks`` with the h of held particles
+    fixed: m_k a_k = sum_j P_j dV_j/dr_k (x_j fixed, dV = m/rho), by central
+    differences of the volume elements LAMMPS computes after displacing atom k."""
     lmp.command("dump probe all custom 1 /dev/null c_state[1]")
-    eps = 1e-5
     for k in picks:
         for d in range(dim):
             volume = {}
@@ -283,5 +290,35 @@ def test_clamped_h_forces_are_the_fixed_h_gradient(dim, nside, nngb, hmax, formu
             i = int(np.flatnonzero(lmp.numpy.extract_atom("id") == k + 1)[0])
             lmp.numpy.extract_atom("x")[i, d] = st["x"][k, d]
             gradient = np.sum(st["pressure"] * (volume[1] - volume[-1])) / (2 * eps)
-            assert abs(gradient - f[k, d]) <= 1e-7 * scale, (k, d, gradient, f[k, d])
+            assert abs(gradient - st["f"][k, d]) <= 1e-7 * scale, (k, d, gradient, st["f"][k, d])
+    lmp.command("undump probe")
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("formulation", ["disph", "ssph"])
+def test_h_held_at_hmin_has_the_fixed_h_gradient(dim, formulation):
+    """fix disph/h hmin: a particle whose neighbour measure exceeds NNGB at h = hmin
+    keeps h = hmin, which does not depend on the positions: like a clamped h, its
+    grad-h factor is 0 and its force the fixed-h Lagrangian one; conservation
+    holds to round-off."""
+    x, v, mass, esph = random_gas(dim, seed=5)
+    nngb = nngb_for(dim)
+    solved = S.run0(S.build(x, v, mass, esph, dim, (1, 1, 1), nngb=nngb,
+                            pair=f"disph {formulation} viscosity 0 0 gradient exact",
+                            fix_h_extra="tol 1e-12"))
+    hmin = 1.1 * np.median(solved["h"])
+    lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), nngb=nngb,
+                  pair=f"disph {formulation} viscosity 0 0 gradient exact",
+                  fix_h_extra=f"tol 1e-12 hmin {hmin!r}")
+    st = S.run0(lmp)
+    floored = st["h"] == hmin
+    assert 0.5 <= floored.mean() < 1.0
+    assert np.all(st["grad_h_factor"][floored] == 0.0)
+    assert np.all(st["grad_h_factor"][~floored] != 0.0)
+    f, scale = st["f"], np.abs(st["f"]).max()
+    assert np.abs(f.sum(0)).max() <= 1e-10 * np.abs(f).sum()
+    energy_rate = (st["v"] * f).sum() + st["desph"].sum()
+    assert abs(energy_rate) <= 1e-10 * (np.abs(st["v"] * f).sum() + np.abs(st["desph"]).sum())
+    picks = [np.flatnonzero(floored)[0], np.flatnonzero(~floored)[0]]
+    _assert_force_is_volume_gradient(lmp, st, mass, picks, dim, scale)
     lmp.close()
