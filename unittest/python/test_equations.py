@@ -306,7 +306,7 @@ def test_h_held_at_hmin_has_the_fixed_h_gradient(dim, formulation):
     solved = S.run0(S.build(x, v, mass, esph, dim, (1, 1, 1), nngb=nngb,
                             pair=f"disph {formulation} viscosity 0 0 gradient exact",
                             fix_h_extra="tol 1e-12"))
-    hmin = 1.1 * np.median(solved["h"])
+    hmin = float(np.quantile(solved["h"], 0.7))    # ~70 % of the particles below it
     lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), nngb=nngb,
                   pair=f"disph {formulation} viscosity 0 0 gradient exact",
                   fix_h_extra=f"tol 1e-12 hmin {hmin!r}")
