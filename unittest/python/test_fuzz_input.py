@@ -52,7 +52,8 @@ PLUGIN_PREFIXES = ("pair_style disph", "pair_coeff", "fix h all disph/h", "fix d
                    "compute st all disph/atom")
 KEYWORDS = ["kernel", "gradient", "viscosity", "switch", "exponent", "tol", "hmin", "hmax", "hgrow",
             "maxiter", "maxfail", "dtmin", "dtmax", "cubic", "wendland2", "wendland4", "tc92", "exact",
-            "balsara", "none", "disph", "ssph", "bogus"]
+            "balsara", "none", "disph", "ssph", "overflow", "clamp", "error", "kappamax", "cflcheck",
+            "dumptimes", "yes", "no", "accel", "bogus"]
 VALUES = ["0", "-1", "1", "2", "0.5", "1e-308", "1e308", "-1e308", "1e400", "nan", "NaN", "inf", "-inf",
           "abc", "1.5.5", "0x10", "*", "-0", "100000000000000000000", "3*", "1e-5", "1000000",
           "${undefined}", "v_x", "#", "&"]
