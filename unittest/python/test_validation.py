@@ -37,8 +37,9 @@ def sod_records(tmp_path_factory):
 @pytest.fixture(scope="module")
 def kh_records(tmp_path_factory):
     out = tmp_path_factory.mktemp("kh")
+    # the output cadence of make validate: the same steps, so the same M(t) to 2 tau
     return validate.kh({"2d": (KH_N,)}, schemes=("disph", "ssph"), out=str(out), t_end_tau=2.0,
-                       every_tau=0.25, log=_quiet)
+                       every_tau=0.1, log=_quiet)
 
 
 @pytest.fixture(scope="module")
@@ -89,18 +90,30 @@ def test_sod_errors_conservation_and_convergence(sod_records):
 # --- Kelvin-Helmholtz ---------------------------------------------------------
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "the seed's claim does not hold: M(2 tau)/M(0) DISPH 0.63 vs SSPH 0.47 (1.4x) at n = 32, "
+    "0.31 vs 2.23 at n = 64 (make validate); by 2 tau the mode has saturated and M depends on "
+    "tiny perturbations (output every 0.25 tau instead of 0.1 tau gives 2.1x at n = 32): "
+    "see doc/validation.md"))
 def test_kh_seed_2d_disph_grows_2x_more(kh_records):
     """Seed 3.2: in the seed's KH setup (2-D) the mode amplitude grows at least
-    twice as much under DISPH as under SSPH by t = 2 tau_KH.
-
-    Holds at this size (n = 32, where SSPH's surface tension holds the
-    interface flat); at n >= 64 it reverses (SSPH's interface rolls up, DISPH's
-    sharp 4:1 interface breaks up at the particle scale): see doc/validation.md."""
+    twice as much under DISPH as under SSPH by t = 2 tau_KH.  Kept as the claim
+    reads, marked as the known failure it is (strict: a pass is reported)."""
     d = _by(kh_records, scheme="disph")
     s = _by(kh_records, scheme="ssph")
     print("M/M0 disph", np.round(np.array(d["M"]) / d["M0"], 2))
     print("M/M0 ssph ", np.round(np.array(s["M"]) / s["M0"], 2))
     assert d["growth_2tau"] >= 2.0 * s["growth_2tau"]
+
+
+def test_kh_seed_2d_ssph_holds_the_interface_disph_lets_it_grow(kh_records):
+    """What does hold at this size, while the mode grows (before it saturates):
+    at 1 tau_KH SSPH's surface tension has damped the mode (M < M(0)) while
+    DISPH's has grown (M >= 2 M(0)), at least 10x more (measured 3.0 vs 0.10)."""
+    d = _by(kh_records, scheme="disph")
+    s = _by(kh_records, scheme="ssph")
+    assert d["growth_1tau"] >= 2.0 and s["growth_1tau"] < 1.0
+    assert d["growth_1tau"] >= 10.0 * s["growth_1tau"]
 
 
 # --- hydrostatic square -----------------------------------------------------------
