@@ -58,7 +58,7 @@ validate: plugin
 	$(PY) -m sphdi extremes --out out/extremes
 
 bench: plugin
-	$(PY) bench/run.py --out out/bench
+	$(PY) bench/run.py --out out/bench --publish doc/performance.md
 
 clean:
 	rm -rf build out

@@ -203,18 +203,47 @@ def pareto(out, sizes, nngb):
     return points
 
 
+SQUARE_GAMMA = 1.4   # the hydrostatic square at the gamma sph/idealgas is hard-wired to
+SQUARE_T = 2.0
+
+
+def square_pareto(out, sizes):
+    """The 2-D hydrostatic square (rho 4 | 1, P = 2.5, gamma 1.4 so that
+    sph/idealgas takes part) at several resolutions, to t = 2: corner loss
+    (1 - corner retention) and L1(P - 2.5) against wall time for each scheme."""
+    from sphdi import validate
+
+    points = []
+    for n in sizes:
+        sq = scenes.square(n=n, dimension=2, gamma=SQUARE_GAMMA)
+        for scheme in SCHEMES:
+            res = run.run(sq, scheme, [SQUARE_T], f"{out}/square/{n}/{scheme.replace('/', '_')}")
+            m = validate.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
+            points.append(dict(scheme=scheme, n_out=n, n=sq.n, wall=res.wall, steps=res.steps,
+                               t=res.snapshots[-1]["time"], corner_loss=1.0 - m["corner_retention"],
+                               p_l1=m["p_l1"]))
+    return points
+
+
+PARETO_PANELS = (("pareto", "l1_rho", "L1(rho)", "3-D Sod, t = 0.2"),
+                 ("pareto", "blip", "contact blip", "3-D Sod, t = 0.2"),
+                 ("square", "p_l1", "L1(P - 2.5)", "2-D square, t = 2"),
+                 ("square", "corner_loss", "1 - corner retention", "2-D square, t = 2"))
+
+
 def plots(out, results):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for ax, key, label in [(axes[0], "l1_rho", "L1(rho)"), (axes[1], "blip", "contact blip")]:
+    fig, axes = plt.subplots(1, len(PARETO_PANELS), figsize=(5 * len(PARETO_PANELS), 4))
+    for ax, (test, key, label, title) in zip(axes, PARETO_PANELS):
         for scheme in SCHEMES:
-            pts = sorted((p for p in results["pareto"] if p["scheme"] == scheme), key=lambda p: p["wall"])
-            ax.loglog([p["wall"] for p in pts], [p[key] for p in pts], "o-", label=scheme)
+            pts = sorted((p for p in results[test] if p["scheme"] == scheme), key=lambda p: p["wall"])
+            # a corner loss of 0 (all corners kept) is drawn at the floor of the axis
+            ax.loglog([p["wall"] for p in pts], [max(p[key], 1e-3) for p in pts], "o-", label=scheme)
         ax.set_xlabel("wall time of the run [s]")
         ax.set_ylabel(label)
-        ax.set_title(f"3-D Sod, t = 0.2: {label} vs cost")
+        ax.set_title(f"{title}: {label} vs cost")
         ax.legend()
     fig.tight_layout()
     fig.savefig(f"{out}/pareto.png", dpi=100)
@@ -249,6 +278,12 @@ def markdown(results):
     for p in results["pareto"]:
         lines.append(f"| {p['scheme']} | {p['n']} | {p['wall']:.1f} | {p['steps']} | {p['l1_rho']:.4f} | "
                      f"{p['l1_p']:.4f} | {p['blip']:.3f} |")
+    lines += ["", f"## Accuracy against cost (2-D hydrostatic square, t = {SQUARE_T:g}, gamma = {SQUARE_GAMMA})",
+              "", "| scheme | n | N | wall [s] | steps | 1 - corner retention | L1(P - 2.5) |",
+              "|---|---|---|---|---|---|---|"]
+    for p in results["square"]:
+        lines.append(f"| {p['scheme']} | {p['n_out']} | {p['n']} | {p['wall']:.1f} | {p['steps']} | "
+                     f"{p['corner_loss']:.2f} | {p['p_l1']:.4f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -276,16 +311,37 @@ def cost_at_equal_error(points, key, reference="disph"):
 def reading(results):
     """The paragraph of doc/performance.md that reads the Pareto data."""
     lines = []
-    for key, label in (("l1_rho", "L1(rho)"), ("blip", "contact blip")):
-        target, walls = cost_at_equal_error(results["pareto"], key)
+    for test, key, label, title in PARETO_PANELS:
+        target, walls = cost_at_equal_error(results[test], key)
         parts = []
         for scheme in SCHEMES:
             w = walls[scheme]
             parts.append(f"{scheme} {w:.2f} s" if w is not None else
                          f"{scheme} never reaches it at the resolutions run")
-        lines.append(f"To reach the {label} that disph reaches at its middle resolution "
-                     f"({target:.3g}), the runs need: " + "; ".join(parts) + ".")
+        lines.append(f"{title}: to reach the {label} that disph reaches at its middle resolution "
+                     f"({target:.3g}), the runs need " + "; ".join(parts) + ".")
     return " ".join(lines)
+
+
+def publish(results, markdown_text, doc, out):
+    """Fill the generated block of ``doc`` (doc/performance.md) with the tables
+    and the reading, and copy the Pareto plot beside it (figures/)."""
+    import shutil
+    from pathlib import Path
+
+    begin = "<!-- begin: written by make bench (bench/run.py --publish doc/performance.md) -->"
+    end = "<!-- end: written by make bench -->"
+    text = Path(doc).read_text()
+    if begin not in text or end not in text:
+        raise ValueError(f"{doc} has no generated block ({begin} ... {end})")
+    figures = Path(doc).parent / "figures"
+    figures.mkdir(exist_ok=True)
+    shutil.copyfile(f"{out}/pareto.png", figures / "pareto.png")
+    body = (markdown_text.replace("# SPH-DI benchmarks", "## Results of `make bench`", 1)
+            + "\n![error against wall time](figures/pareto.png)\n\n### Reading of the trade (generated)\n\n"
+            + results["reading"] + "\n")
+    head, rest = text.split(begin, 1)
+    Path(doc).write_text(f"{head}{begin}\n{body}{end}{rest.split(end, 1)[1]}")
 
 
 def main(argv=None):
@@ -295,10 +351,12 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--nngb", type=float, default=50)
     ap.add_argument("--quick", action="store_true", help="small sizes, one repeat")
+    ap.add_argument("--publish", metavar="DOC", help="fill DOC's generated block (make bench: doc/performance.md)")
     args = ap.parse_args(argv)
     out = args.out
     os.makedirs(out, exist_ok=True)
-    sizes = [24, 32, 48] if args.quick else [32, 48, 64]
+    # N grows as n_left at the fixed cross-section: the sizes span a factor 8 in N
+    sizes = [12, 24, 48] if args.quick else [24, 48, 192]
     repeats = 1 if args.quick else args.repeats
     results = dict(machine=f"{os.cpu_count()} cores, {sys.platform}", nngb=args.nngb,
                    steps=args.steps)
@@ -306,13 +364,17 @@ def main(argv=None):
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
     results["neighbours"] = neighbour_efficiency(out, 200 if args.quick else 600)
     results["pareto"] = pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64], args.nngb)
+    results["square"] = square_pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64])
     with open(f"{out}/results.json", "w") as fh:
         json.dump(results, fh, indent=1)
     results["reading"] = reading(results)
     with open(f"{out}/results.md", "w") as fh:
         fh.write(markdown(results) + "\n## Reading\n\n" + results["reading"] + "\n")
     plots(out, results)
-    print(markdown(results))
+    text = markdown(results)
+    if args.publish:
+        publish(results, text, args.publish, out)
+    print(text)
 
 
 if __name__ == "__main__":
