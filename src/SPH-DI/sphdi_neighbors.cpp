@@ -3,22 +3,35 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace SPHDI {
 
-/* bin `atoms` with cells no smaller than `size`, and not many more cells than atoms
-   (a sparse level of small particles would otherwise get a huge grid) */
-void SupportNeighborList::Grid::bin(const double *const *x, const double *radius,
-                                    const std::vector<int> &atoms, const double lo[3],
-                                    const double hi[3], int dim, double size)
+namespace {
+// index of the cell holding coordinate p (cells of width 1 / inv_cell from lo), clamped
+// to [0, ncell - 1]; the clamp comes first, so the cast is a floor
+int clamped_cell(double p, double lo, double inv_cell, int ncell)
 {
-  const long long cap = 8LL * static_cast<long long>(atoms.size()) + 64;
+  return static_cast<int>(std::min(static_cast<double>(ncell - 1), std::max(0.0, (p - lo) * inv_cell)));
+}
+}    // namespace
+
+/* bin `atoms` with cells no smaller than `size` in y and z (size / X_CELLS_PER_SIZE in
+   x), and not many more cells than atoms (a sparse level of small particles would
+   otherwise get a huge grid) */
+void SupportNeighborList::Grid::bin(const double *const *x, const double *radius,
+                                    const std::vector<int> &atoms, int nlocal, const double lo[3],
+                                    const double hi[3], int dim, double size, double skin)
+{
+  const long long cap = 8LL * X_CELLS_PER_SIZE * static_cast<long long>(atoms.size()) + 64;
   for (;;) {
     long long total = 1;
     for (int d = 0; d < 3; d++) {
       const double extent = hi[d] - lo[d];
-      ncell[d] = (d < dim) ? std::max(1, static_cast<int>(extent / size)) : 1;
-      cell[d] = ncell[d] > 1 ? extent / ncell[d] : std::max(extent, size);
+      const double width = d == 0 ? size / X_CELLS_PER_SIZE : size;
+      ncell[d] = (d < dim) ? std::max(1, static_cast<int>(extent / width)) : 1;
+      cell[d] = ncell[d] > 1 ? extent / ncell[d] : std::max(extent, width);
+      inv_cell[d] = 1.0 / cell[d];
       total *= ncell[d];
     }
     if (total <= cap) break;
@@ -26,39 +39,88 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
   }
   const int ncells = ncell[0] * ncell[1] * ncell[2];
   const int n = static_cast<int>(atoms.size());
-  std::vector<int> cell_of(n);
+  cell_of.resize(n);
   start.assign(ncells + 1, 0);
   for (int m = 0; m < n; m++) {
     const int j = atoms[m];
     int c[3];
     for (int d = 0; d < 3; d++)
-      c[d] = std::min(ncell[d] - 1, static_cast<int>((x[j][d] - lo[d]) / cell[d]));
+      c[d] = std::min(ncell[d] - 1, static_cast<int>((x[j][d] - lo[d]) * inv_cell[d]));
     cell_of[m] = (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
     start[cell_of[m] + 1]++;
   }
   for (int c = 0; c < ncells; c++) start[c + 1] += start[c];
   members.resize(n);
-  std::vector<int> fill(start.begin(), start.end() - 1);
+  fill.assign(start.begin(), start.end() - 1);
   for (int m = 0; m < n; m++) members[fill[cell_of[m]]++] = atoms[m];
   px.resize(n);
   py.resize(n);
   pz.resize(n);
-  pr.resize(n);
+  preach.resize(n);
+  slot.resize(nlocal);
   for (int m = 0; m < n; m++) {
     const int j = members[m];
+    if (j < nlocal) slot[j] = m;
     px[m] = x[j][0];
     py[m] = x[j][1];
     pz[m] = x[j][2];
-    pr[m] = radius[j];
+    preach[m] = radius[j] + skin;
   }
+}
+
+/* append to neighbors_ from position n the members of grid g within
+   max(ri_reach, R_j + skin) of (xi, yi, zi) (ri_reach = R_i + skin, reach the largest
+   such distance in the grid); returns the new end. Only the rows of cells that the
+   sphere of radius reach touches are scanned, each over the x range the sphere
+   has there. The test appends every candidate and advances the end only for a
+   pair: no branch to mispredict on the ~50% that fail. */
+int SupportNeighborList::search(const Grid &g, double xi, double yi, double zi, double ri_reach,
+                                double reach, int n)
+{
+  // one search appends at most every member of the grid
+  if (n + g.members.size() > neighbors_.size())
+    neighbors_.resize(std::max(2 * neighbors_.size(), n + g.members.size()));
+  int *out = neighbors_.data();
+  const double *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
+  const double *preach = g.preach.data();
+  const int *members = g.members.data(), *start = g.start.data();
+  const int nx = g.ncell[0], ny = g.ncell[1];
+  const double cy_width = g.cell[1], cz_width = g.cell[2], inv_cx = g.inv_cell[0];
+  const double reach_sq = reach * reach;
+  const int zlo = clamped_cell(zi - reach, lo_[2], g.inv_cell[2], g.ncell[2]);
+  const int zhi = clamped_cell(zi + reach, lo_[2], g.inv_cell[2], g.ncell[2]);
+  const int ylo = clamped_cell(yi - reach, lo_[1], g.inv_cell[1], ny);
+  const int yhi = clamped_cell(yi + reach, lo_[1], g.inv_cell[1], ny);
+  for (int cz = zlo; cz <= zhi; cz++) {
+    const double z0 = lo_[2] + cz * cz_width;
+    const double dz = std::max(0.0, std::max(z0 - zi, zi - (z0 + cz_width)));
+    for (int cy = ylo; cy <= yhi; cy++) {
+      const double y0 = lo_[1] + cy * cy_width;
+      const double dy = std::max(0.0, std::max(y0 - yi, yi - (y0 + cy_width)));
+      const double d2 = dy * dy + dz * dz;
+      if (d2 >= reach_sq) continue;
+      const double halfwidth = std::sqrt(reach_sq - d2);
+      const int row = (cz * ny + cy) * nx;
+      // the cells of one row are contiguous in the member arrays
+      const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
+      const int mend = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
+      for (int m = mbegin; m < mend; m++) {
+        const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
+        const double cut = std::max(ri_reach, preach[m]);
+        out[n] = members[m];
+        n += dx * dx + dy * dy + dz * dz < cut * cut;
+      }
+    }
+  }
+  return n;
 }
 
 void SupportNeighborList::build(const double *const *x, const double *radius, int nlocal, int nall,
                                 int dim, double skin)
 {
   radius_.assign(radius, radius + nlocal);
+  level_of_.resize(nlocal);
   offset_.assign(nlocal + 1, 0);
-  neighbors_.clear();
   if (nall == 0) return;
 
   // bounding box of all atoms, largest radius
@@ -85,6 +147,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       l = std::min(MAXLEVEL - 1,
                    static_cast<int>(LEVELS_PER_OCTAVE * std::log2(rmax / radius[j])));
     l = std::max(l, 0);
+    if (j < nlocal) level_of_[j] = l;
     Level &lev = levels_[l];
     if (lev.atoms.empty())
       for (int d = 0; d < 3; d++) lev.lo[d] = lev.hi[d] = x[j][d];
@@ -96,20 +159,25 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     }
     nlevel_ = std::max(nlevel_, l + 1);
   }
-  // fine cells of half the level's reach: a search scans ~5^3 cells, 3.7x the
-  // sphere's volume instead of 6.4x with cells of the full reach; coarse cells of
-  // the full reach for searches from much smaller particles
+  // fine cells of half the level's reach (in y and z), coarse cells of the full
+  // reach for searches from much smaller particles
   for (int l = 0; l < nlevel_; l++) {
     Level &lev = levels_[l];
     if (lev.atoms.empty()) continue;
-    lev.fine.bin(x, radius, lev.atoms, lo_, hi, dim, 0.5 * (lev.rmax + skin));
-    lev.coarse.bin(x, radius, lev.atoms, lo_, hi, dim, lev.rmax + skin);
+    lev.fine.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, 0.5 * (lev.rmax + skin), skin);
+    lev.coarse.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, lev.rmax + skin, skin);
   }
 
-  // search: i meets level l within max(R_i, rmax_l) + skin
+  // search: i meets level l within max(R_i, rmax_l) + skin. Its own copies in its
+  // level's grids hold NaN meanwhile, so the distance test drops the self pair
+  // without a second comparison per candidate
+  int n = 0;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < nlocal; i++) {
     const double ri = radius[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    Level &own = levels_[level_of_[i]];
+    own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = nan;
     for (int l = 0; l < nlevel_; l++) {
       const Level &lev = levels_[l];
       if (lev.atoms.empty()) continue;
@@ -118,27 +186,10 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
           yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
         continue;
-      const Grid &g = (lev.rmax > 1.5 * ri) ? lev.coarse : lev.fine;
-      int clo[3], chi[3];
-      for (int d = 0; d < 3; d++) {
-        clo[d] = std::max(0, static_cast<int>(std::floor((x[i][d] - reach - lo_[d]) / g.cell[d])));
-        chi[d] = std::min(g.ncell[d] - 1,
-                          static_cast<int>(std::floor((x[i][d] + reach - lo_[d]) / g.cell[d])));
-      }
-      for (int cz = clo[2]; cz <= chi[2]; cz++)
-        for (int cy = clo[1]; cy <= chi[1]; cy++) {
-          const int row = (cz * g.ncell[1] + cy) * g.ncell[0];
-          // the cells of one row are contiguous in the member arrays
-          const int mbegin = g.start[row + clo[0]], mend = g.start[row + chi[0] + 1];
-          for (int m = mbegin; m < mend; m++) {
-            const double dx = xi - g.px[m], dy = yi - g.py[m], dz = zi - g.pz[m];
-            const double cut = std::max(ri, g.pr[m]) + skin;
-            if (dx * dx + dy * dy + dz * dz < cut * cut && g.members[m] != i)
-              neighbors_.push_back(g.members[m]);
-          }
-        }
+      n = search((lev.rmax > 1.5 * ri) ? lev.coarse : lev.fine, xi, yi, zi, ri + skin, reach, n);
     }
-    offset_[i + 1] = static_cast<int>(neighbors_.size());
+    own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = xi;
+    offset_[i + 1] = n;
   }
 }
 

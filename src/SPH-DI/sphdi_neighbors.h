@@ -25,20 +25,28 @@ class SupportNeighborList {
 
   int count(int i) const { return offset_[i + 1] - offset_[i]; }
   const int *neighbors(int i) const { return neighbors_.data() + offset_[i]; }
-  long long size() const { return static_cast<long long>(neighbors_.size()); }
+  long long size() const { return offset_.empty() ? 0 : offset_.back(); }
   // radius each owned atom had when the list was built
   double built_radius(int i) const { return radius_[i]; }
 
  private:
-  // atoms of one level binned in cells, with a contiguous copy of what the search reads
+  // atoms of one level binned in cells, with a contiguous copy of what the search reads.
+  // A search scans rows of cells along x (contiguous in the member arrays), so cells
+  // are X_CELLS_PER_SIZE times thinner in x than in y and z: a row then ends close to
+  // the sphere at no extra cost per row
   struct Grid {
+    static constexpr int X_CELLS_PER_SIZE = 4;
     int ncell[3] = {1, 1, 1};
     double cell[3] = {1.0, 1.0, 1.0};
+    double inv_cell[3] = {1.0, 1.0, 1.0};
     std::vector<int> start;    // CSR offsets of the cells into members
     std::vector<int> members;
-    std::vector<double> px, py, pz, pr;    // members' positions and radii, in cell order
+    std::vector<double> px, py, pz, preach;    // members' positions and radius + skin, in cell order
+    std::vector<int> slot;                     // slot[i]: where owned member i is
+    std::vector<int> cell_of, fill;            // binning scratch, kept to avoid reallocation
     void bin(const double *const *x, const double *radius, const std::vector<int> &atoms,
-             const double lo[3], const double hi[3], int dim, double size);
+             int nlocal, const double lo[3], const double hi[3], int dim, double size,
+             double skin);
   };
   // particles of similar radius: a fine grid (cells of half the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
@@ -51,11 +59,16 @@ class SupportNeighborList {
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
   static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
+  // pairs of i in neighbors_[offset_[i], offset_[i+1]); neighbors_ is only a buffer
+  // (its size is its capacity), so a rebuild neither reallocates nor clears it
   std::vector<int> offset_, neighbors_;
   std::vector<double> radius_;
+  std::vector<int> level_of_;    // level of each owned atom
   Level levels_[MAXLEVEL];
   int nlevel_ = 0;
   double lo_[3] = {0.0, 0.0, 0.0};
+  int search(const Grid &g, double xi, double yi, double zi, double ri_reach, double reach,
+             int n);
 };
 
 }    // namespace SPHDI
