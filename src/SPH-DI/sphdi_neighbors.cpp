@@ -68,6 +68,24 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
   }
 }
 
+/* whether any member lies in the cells of the cube of half-width reach around p */
+bool SupportNeighborList::Grid::occupied(const double lo[3], double xi, double yi, double zi,
+                                         double reach) const
+{
+  const int xlo = clamped_cell(xi - reach, lo[0], inv_cell[0], ncell[0]);
+  const int xhi = clamped_cell(xi + reach, lo[0], inv_cell[0], ncell[0]);
+  const int ylo = clamped_cell(yi - reach, lo[1], inv_cell[1], ncell[1]);
+  const int yhi = clamped_cell(yi + reach, lo[1], inv_cell[1], ncell[1]);
+  const int zlo = clamped_cell(zi - reach, lo[2], inv_cell[2], ncell[2]);
+  const int zhi = clamped_cell(zi + reach, lo[2], inv_cell[2], ncell[2]);
+  for (int cz = zlo; cz <= zhi; cz++)
+    for (int cy = ylo; cy <= yhi; cy++) {
+      const int row = (cz * ncell[1] + cy) * ncell[0];
+      if (start[row + xhi + 1] > start[row + xlo]) return true;
+    }
+  return false;
+}
+
 /* append to neighbors_ from position n the members of grid g within
    max(ri_reach, R_j + skin) of (xi, yi, zi) (ri_reach = R_i + skin, reach the largest
    such distance in the grid); returns the new end. Only the rows of cells that the
@@ -135,7 +153,11 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     rmax = std::max(rmax, radius[j]);
   }
 
-  // levels: radius in (rmax 2^-((l+1)/k), rmax 2^-(l/k)], k levels per octave
+  // levels: radius in (top 2^-((l+1)/k), top 2^-(l/k)], k levels per octave, with
+  // top = rmax 2^(1/2k): radii a power of 2^(1/k) below rmax (the h of density
+  // ratios that are powers of two, as in most test set-ups) sit at the centre of a
+  // level, not on a boundary that would split one population over two levels
+  const double top = rmax * std::exp2(0.5 / LEVELS_PER_OCTAVE);
   nlevel_ = 0;
   for (auto &lev : levels_) {
     lev.rmax = 0.0;
@@ -145,7 +167,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     int l = MAXLEVEL - 1;
     if (radius[j] > 0.0)
       l = std::min(MAXLEVEL - 1,
-                   static_cast<int>(LEVELS_PER_OCTAVE * std::log2(rmax / radius[j])));
+                   static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
     l = std::max(l, 0);
     if (j < nlocal) level_of_[j] = l;
     Level &lev = levels_[l];
@@ -160,12 +182,14 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     nlevel_ = std::max(nlevel_, l + 1);
   }
   // fine cells of half the level's reach (in y and z), coarse cells of the full
-  // reach for searches from much smaller particles
+  // reach for searches from much smaller particles, blocks of the largest reach of
+  // all to find cheaply that none of the level is near
   for (int l = 0; l < nlevel_; l++) {
     Level &lev = levels_[l];
     if (lev.atoms.empty()) continue;
     lev.fine.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, 0.5 * (lev.rmax + skin), skin);
     lev.coarse.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, lev.rmax + skin, skin);
+    lev.blocks.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, rmax + skin, skin);
   }
 
   // search: i meets level l within max(R_i, rmax_l) + skin. Its own copies in its
@@ -186,6 +210,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
           yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
         continue;
+      if (&lev != &own && !lev.blocks.occupied(lo_, xi, yi, zi, reach)) continue;
       n = search((lev.rmax > 1.5 * ri) ? lev.coarse : lev.fine, xi, yi, zi, ri + skin, reach, n);
     }
     own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = xi;

@@ -47,6 +47,7 @@ class SupportNeighborList {
     void bin(const double *const *x, const double *radius, const std::vector<int> &atoms,
              int nlocal, const double lo[3], const double hi[3], int dim, double size,
              double skin);
+    bool occupied(const double lo[3], double xi, double yi, double zi, double reach) const;
   };
   // particles of similar radius: a fine grid (cells of half the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
@@ -55,7 +56,7 @@ class SupportNeighborList {
     double rmax = 0.0;
     double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.0, 0.0, 0.0};    // members' bounding box
     std::vector<int> atoms;
-    Grid fine, coarse;
+    Grid fine, coarse, blocks;
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
   static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
