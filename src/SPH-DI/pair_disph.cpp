@@ -95,8 +95,9 @@ void PairDISPH::particle_terms(int nall)
 
 /* the pairs: each owned pair once (j > i), each owned-ghost pair on both owners'
    sides; forces and energy rates go to owned atoms only. Returns the number of
-   interacting pairs counted for both members. */
-template <SPHDI::KernelType T, bool TC92> bigint PairDISPH::pair_loop()
+   interacting pairs counted for both members. EVFLAG (energy/virial tally this
+   step) is a template argument, so the loop of the other steps holds no call. */
+template <SPHDI::KernelType T, bool TC92, bool EVFLAG> bigint PairDISPH::pair_loop()
 {
   double **x = atom->x;
   double **f = atom->f;
@@ -120,6 +121,8 @@ template <SPHDI::KernelType T, bool TC92> bigint PairDISPH::pair_loop()
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
     const double qi = qw[i], Ai = gradh[i], xwi = xw[i], xti = xtw[i];
     const double mi = mass_of(i);
+    // vest[i] in registers: the stores to f and desph below could alias it otherwise
+    const double vxi = vest[i][0], vyi = vest[i][1], vzi = vest[i][2];
     const int *jlist = neigh.neighbors(i);
     const int jnum = neigh.count(i);
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
@@ -143,9 +146,9 @@ template <SPHDI::KernelType T, bool TC92> bigint PairDISPH::pair_loop()
       const double cij = qi * (xw[j] - xtw[j] * Ai);
       const double cji = qw[j] * (xwi - xti * gradh[j]);
 
-      const double dvx = vest[i][0] - vest[j][0];
-      const double dvy = vest[i][1] - vest[j][1];
-      const double dvz = vest[i][2] - vest[j][2];
+      const double dvx = vxi - vest[j][0];
+      const double dvy = vyi - vest[j][1];
+      const double dvz = vzi - vest[j][2];
       const double dvdr = dvx * delx + dvy * dely + dvz * delz;
 
       double fpair = -(cij * gi + cji * gj) * rinv;
@@ -176,7 +179,7 @@ template <SPHDI::KernelType T, bool TC92> bigint PairDISPH::pair_loop()
         f[j][2] -= delz * fpair;
         desph[j] += dej_pair;
       }
-      if (evflag) ev_tally(i, j, nlocal, 0, 0.0, 0.0, fpair, delx, dely, delz);
+      if constexpr (EVFLAG) ev_tally(i, j, nlocal, 0, 0.0, 0.0, fpair, delx, dely, delz);
     }
     if (!std::isfinite(fxi + fyi + fzi + dei))
       error->one(FLERR, "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
@@ -199,7 +202,8 @@ void PairDISPH::compute(int eflag, int vflag)
   // is inlined in the innermost loop
   bigint interacting = SPHDI::with_kernel_type(kernel_->type(), [&](auto kernel_type) {
     constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
-    return kernel_->tc92() ? pair_loop<T, true>() : pair_loop<T, false>();
+    if (evflag) return kernel_->tc92() ? pair_loop<T, true, true>() : pair_loop<T, false, true>();
+    return kernel_->tc92() ? pair_loop<T, true, false>() : pair_loop<T, false, false>();
   });
   fix_h->count_interacting(interacting);
 

@@ -70,7 +70,7 @@ class PairDISPH : public Pair {
   void set_gamma(int ilo, int ihi, double value);
   double read_gamma_file(const char *file);
   void particle_terms(int nall);
-  template <SPHDI::KernelType T, bool TC92> bigint pair_loop();
+  template <SPHDI::KernelType T, bool TC92, bool EVFLAG> bigint pair_loop();
 };
 
 }    // namespace LAMMPS_NS
