@@ -2,6 +2,7 @@
 inside max(2h_i, 2h_j) is missed, and the list holds at most twice the pairs that
 interact (issue 3 neighbour requirement, issue 5 item 2)."""
 import numpy as np
+import pytest
 from scipy.spatial import cKDTree
 
 import sph_setup as S
@@ -20,6 +21,26 @@ def two_slabs(n_sparse, seed=8):
     return x, number_density
 
 
+def brute_force_pairs(x, h, box):
+    """Brute force with a k-d tree over the periodic box, A = {(i, j != i): r_ij < 2h_i}:
+    the members of A per particle plus one (itself), and the number of ordered pairs
+    with r < max(2h_i, 2h_j) = |A| + |A^T| - |A and A^T|."""
+    dim = len(box)
+    x = x[:, :dim]
+    tree = cKDTree(x, boxsize=box)
+    support = 2 * h
+    found = tree.query_ball_point(x, support)
+    counts = np.array([len(f) for f in found])
+    I = np.repeat(np.arange(len(x)), counts)
+    J = np.concatenate(found)
+    keep = I != J
+    I, J = I[keep], J[keep]
+    d = x[I] - x[J]
+    d -= np.round(d / box) * box
+    r = np.sqrt((d**2).sum(1))
+    return counts, 2 * len(I) - np.count_nonzero(r < support[J])
+
+
 def test_no_missed_pairs_and_tight_list_at_100_to_1():
     x, n = two_slabs(600)
     N = len(x)
@@ -34,23 +55,35 @@ def test_no_missed_pairs_and_tight_list_at_100_to_1():
     h = st["h"]
     assert h.max() / h.min() > 0.8 * CONTRAST ** (1 / 3)
 
-    # brute force with a k-d tree over the periodic box: A = {(i, j): r_ij < 2h_i}
-    tree = cKDTree(st["x"], boxsize=1.0)
-    support = 2 * h
-    found = tree.query_ball_point(st["x"], support)
-    counts = np.array([len(f) for f in found])
-    I = np.repeat(np.arange(N), counts)
-    J = np.concatenate(found)
-    keep = I != J
-    I, J = I[keep], J[keep]
+    counts, interacting_ordered = brute_force_pairs(st["x"], h, np.ones(3))
     assert np.array_equal(st["neighbors"].astype(int), counts - 1)
-    d = st["x"][I] - st["x"][J]
-    d -= np.round(d)
-    r = np.sqrt((d**2).sum(1))
-    # ordered pairs with r < max(2h_i, 2h_j) = |A| + |A^T| - |A and A^T|
-    interacting_ordered = 2 * len(I) - np.count_nonzero(r < support[J])
     assert round(interacting_per_particle * N) == interacting_ordered
 
     ratio = list_per_particle / interacting_per_particle
     print(f"N={N} list/interacting = {list_per_particle:.1f}/{interacting_per_particle:.1f} = {ratio:.2f}")
     assert ratio <= 2.0
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim):
+    """Two lattices whose smoothing lengths differ by exactly 2 (densities 2^D : 1, as
+    in the Sod tube): each population sits at the centre of a list level, and
+    the pairs across the interface, where the levels meet, are all found."""
+    dense = S.perturbed_lattice(24, dim, jitter=0.1)
+    sparse = S.perturbed_lattice(12, dim, jitter=0.1, seed=2)
+    dense, sparse = dense[dense[:, 0] < 0.5], sparse[sparse[:, 0] >= 0.5]
+    x = np.r_[dense, sparse]
+    N = len(x)
+    mass = np.full(N, 1.0 / N)
+    number_density = np.r_[np.full(len(dense), 24.0**dim), np.full(len(sparse), 12.0**dim)]
+    lmp = S.build(x, np.zeros((N, 3)), mass, mass * 1.0, dim, (1, 1, 1),
+                  rho_guess=number_density * mass)
+    lmp.command("neighbor 0.002 bin")
+    st = S.run0(lmp)
+    interacting_per_particle = lmp.numpy.extract_fix("h", 0, 1, 6)
+    lmp.close()
+    h = st["h"]
+    assert 1.8 < np.median(h[len(dense):]) / np.median(h[:len(dense)]) < 2.2
+    counts, interacting_ordered = brute_force_pairs(st["x"], h, np.ones(dim))
+    assert np.array_equal(st["neighbors"].astype(int), counts - 1)
+    assert round(interacting_per_particle * N) == interacting_ordered
