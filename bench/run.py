@@ -65,10 +65,12 @@ run {steps}
 
 
 def parse_timing(log):
-    """Loop time, CPU time and the per-section seconds of the last run of a LAMMPS log;
-    for pair disph the Modify section is split into the neighbour-list build of fix
-    disph/h and its h solve + sums (the fix's vector elements 8 and 9)."""
+    """Loop time, CPU time, the per-section seconds and the number of LAMMPS
+    reneighbourings (each one rebuilds the list of fix disph/h) of the last run of a
+    LAMMPS log; for pair disph the Modify section is split into the neighbour-list
+    build of fix disph/h and its h solve + sums (the fix's vector elements 8 and 9)."""
     loop = float(re.findall(r"Loop time of ([0-9.eE+-]+) on", log)[-1])
+    builds = int(re.findall(r"Neighbor list builds = (\d+)", log)[-1])
     cpu_use = float(re.findall(r"([0-9.]+)% CPU use", log)[-1])
     split = {}
     for name in SECTIONS:
@@ -79,11 +81,12 @@ def parse_timing(log):
         split["list build"], split["h solve + sums"] = float(rows[-1][0]), float(rows[-1][1])
     else:
         split["list build"] = split["h solve + sums"] = 0.0
-    return loop, loop * cpu_use / 100.0, split
+    return loop, loop * cpu_use / 100.0, split, builds
 
 
 def time_run(scene, scheme, workdir, nngb, steps, nprocs=1):
-    """Run `steps` steps; returns wall loop time, CPU time (1 rank) and the split."""
+    """Run `steps` steps; returns wall loop time, CPU time (1 rank), the split and the
+    number of reneighbourings."""
     os.makedirs(workdir, exist_ok=True)
     data = os.path.join(workdir, "scene.data")
     if not os.path.exists(data):
@@ -102,8 +105,8 @@ def time_run(scene, scheme, workdir, nngb, steps, nprocs=1):
     subprocess.run(launcher + [os.path.join(binary, "lmp"), "-in", "in.bench", "-log",
                                "log.bench", "-nocite", "-screen", "none"], cwd=workdir, check=True)
     with open(os.path.join(workdir, "log.bench")) as fh:
-        loop, cpu, split = parse_timing(fh.read())
-    return dict(loop=loop, cpu=cpu, split=split)
+        loop, cpu, split, builds = parse_timing(fh.read())
+    return dict(loop=loop, cpu=cpu, split=split, builds=builds)
 
 
 def per_particle_step(t, n, steps):
@@ -130,6 +133,7 @@ def cost_table(out, sizes, repeats, steps, nngb):
                 wall_us=per_particle_step(statistics.median(x["loop"] for x in s), tube.n, steps),
                 cpu_us=per_particle_step(statistics.median(x["cpu"] for x in s), tube.n, steps),
                 ratio_to_idealgas=ratio,
+                builds_per_step=statistics.median(x["builds"] for x in s) / steps,
                 split_us={k: per_particle_step(statistics.median(x["split"][k] for x in s),
                                                tube.n, steps) for k in SPLIT}))
     return rows
@@ -226,15 +230,16 @@ def markdown(results):
              "## Cost per particle-step (3-D Sod, fcc, fixed dt)", "",
              "Microseconds per particle and step: wall and CPU of the run loop, the ratio of",
              "the wall time to that of sph/idealgas in the same repeat (median), and the split",
-             "by LAMMPS timer section (Modify = fix disph/h: list build + h solve and sums).", "",
-             "| N | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "by LAMMPS timer section (Modify = fix disph/h: list build + h solve and sums);",
+             f"reneighbourings per step at the skin {SKIN} h_dense (SPHDI_BENCH_SKIN).", "",
+             "| N | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm | builds/step |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results["cost"]:
         s = r["split_us"]
         lines.append(f"| {r['n']} | {r['scheme']} | {r['wall_us']:.2f} | {r['cpu_us']:.2f} | "
                      f"{r['ratio_to_idealgas']:.2f} | {s['Pair']:.2f} | {s['Modify']:.2f} "
                      f"({s['list build']:.2f} + {s['h solve + sums']:.2f}) | "
-                     f"{s['Neigh']:.2f} | {s['Comm']:.2f} |")
+                     f"{s['Neigh']:.2f} | {s['Comm']:.2f} | {r['builds_per_step']:.2f} |")
     lines += ["", "## MPI", "", "| scheme | N | 1 rank [s] | 2 ranks [s] | speed-up |", "|---|---|---|---|---|"]
     for r in results["mpi"]:
         lines.append(f"| {r['scheme']} | {r['n']} | {r['wall_np1']:.2f} | {r['wall_np2']:.2f} | {r['speedup']:.2f} |")
