@@ -304,7 +304,11 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
 {
   const Kernel &kern = pair->kernel();
   const int dim = domain->dimension;
+  const double count_norm =
+      SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) * kern.sigma();
+  const double w0 = kern.w(0.0);
   double **x = atom->x;
+  const double xti = xt_weight[i];
 
   // candidates within the list radius of i, which bounds its final support (one
   // that grows past it has the list rebuilt and i solved again): while 2h stays
@@ -316,6 +320,7 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
   if (static_cast<int>(cand_j.size()) < jnum) {
     cand_j.resize(jnum);
     cand_r.resize(jnum);
+    cand_xt.resize(jnum);
   }
   double gathered = 0.0;    // the radius the candidates are gathered within
   auto gather = [&](double radius) {
@@ -328,6 +333,7 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
       if (rsq >= radius_sq) continue;
       cand_j[ncand] = j;
       cand_r[ncand] = std::sqrt(rsq);
+      cand_xt[ncand] = xt_weight[j];
       ncand++;
     }
     ncandidates = ncand;
@@ -339,20 +345,39 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
     if (gathered < cap_support && Kernel::support * hh > (1.0 - 1.0e-9) * gathered)
       gather(cap_support);
   };
+  const double *cr = cand_r.data();
+  const double *cxt = cand_xt.data();
+  // N(h) and dN/dh over the candidates, instantiated for the kernel
+  auto measure = [&](double hh, double &dmeasure) {
+    const int nc = ncandidates;
+    const double hinv = 1.0 / hh;
+    double sum = xti * w0, dsum = 0.0;
+    SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
+      using Shape = SPHDI::Shape<decltype(kernel_type)::value>;
+      for (int k = 0; k < nc; k++) {
+        const double s = cr[k] * hinv;
+        if (s >= Kernel::support) continue;
+        sum += cxt[k] * Shape::w(s);
+        dsum -= cxt[k] * Shape::dw(s) * s;
+      }
+    });
+    dmeasure = count_norm * dsum * hinv / xti;
+    return count_norm * sum / xti;
+  };
 
   double hh = std::min(std::max(h[i], hmin), hcap);
   if (!(hh > 0.0)) hh = hcap;
+  gather_for(hh);
   double lo = hmin, hi = hcap;
   bool hi_valid = false;
   int status = 1;
   int it = 0;
-  // every evaluation is the full set of sums: the first one, at the previous step's
-  // h, usually meets the tolerance and one Newton step the rest, so a cheaper
-  // neighbour-measure-only sum would save less than the full sums it needs after it
+  // the first evaluation is the full set of sums at the previous step's h, which
+  // usually meets the tolerance already: then nothing else is summed
   double dn;
+  double f = particle_sums(i, hh, dn) - nngb;
   for (; it < maxiter; it++) {
-    gather_for(hh);
-    const double f = particle_sums(i, hh, dn) - nngb;
+    if (it > 0) f = measure(hh, dn) - nngb;
     if (std::fabs(f) <= tol * nngb || (f > 0.0 && hh <= hmin)) {    // hmin is a floor
       status = 0;
       break;
@@ -376,12 +401,10 @@ int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
       break;
     } else
       hh = dn > 0.0 ? hcap : std::min(hcap, 2.0 * hh);
+    gather_for(hh);
   }
   iterations += std::min(it + 1, maxiter);
-  if (it == maxiter) {    // the sums at the last iterate
-    gather_for(hh);
-    particle_sums(i, hh, dn);
-  }
+  if (it > 0) particle_sums(i, hh, dn);
   if (velocity_needed) {
     const bool tc92 = kern.tc92();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {

@@ -99,7 +99,7 @@ class FixDISPHH : public Fix {
   bigint interacting_pairs;  // pairs inside max(2h_i, 2h_j) at the last force pass
   std::vector<int> cand_j;    // candidates of the particle being solved (first ncandidates)
   int ncandidates = 0;
-  std::vector<double> cand_r;
+  std::vector<double> cand_r, cand_xt;
 
   // run statistics
   bigint nonconverged_run;    // particle solves that hit maxiter this run
