@@ -46,9 +46,13 @@ def scheme_lines(scene, scheme, nngb, dt):
 
 
 def bench_input(scene, scheme, nngb, steps, dt, skin):
+    # pair disph evaluates a pair with a ghost on both owners' sides and leaves the
+    # ghosts' forces at zero: newton off spares the reverse communication of zeros
+    newton = "on" if scheme == "sph/idealgas" else "off"
     text = f"""units lj
 dimension {scene.dimension}
 boundary p p p
+newton {newton}
 atom_style sph
 atom_modify map array
 read_data scene.data
