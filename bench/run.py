@@ -346,7 +346,7 @@ def publish(results, markdown_text, doc, out):
     figures = Path(doc).parent / "figures"
     figures.mkdir(exist_ok=True)
     shutil.copyfile(f"{out}/pareto.png", figures / "pareto.png")
-    body = (markdown_text.replace("# SPH-DI benchmarks", "## Results of `make bench`", 1)
+    body = (markdown_text.replace("\n## ", "\n### ").replace("# SPH-DI benchmarks", "## Results of `make bench`", 1)
             + "\n![error against wall time](figures/pareto.png)\n\n### Reading of the trade (generated)\n\n"
             + results["reading"] + "\n")
     head, rest = text.split(begin, 1)
