@@ -304,6 +304,13 @@ void FixDISPHH::compute_weights(int nall)
 void FixDISPHH::build_list(int nlocal, int nall)
 {
   const double start = MPI_Wtime();
+  // the grids are binned at the support radii: a radius of 0 would give cells of
+  // size 0 (every h is estimated before the first build; this guards that)
+  for (int i = 0; i < nlocal; i++)
+    if (!(h[i] > 0.0))
+      error->one(FLERR, "Fix disph/h: atom {} has smoothing length {} before the neighbour list is "
+                 "built at step {} (set hmin, or h in the data file)",
+                 atom->tag[i], h[i], update->ntimestep);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
   support_list.build(atom->x, list_radius, nlocal, nall, domain->dimension, neighbor->skin);
   list_seconds += MPI_Wtime() - start;
