@@ -518,12 +518,22 @@ def _f(value, fmt="{:.4f}"):
     return fmt.format(value)
 
 
+def _unavailable_row(r, lead, blanks):
+    """The table row of a run that is not applicable or failed: the ``lead``
+    cells, the reason and ``blanks`` empty cells; None for a run with results."""
+    text = r.get("not_applicable") or r.get("failed")
+    if text is None:
+        return None
+    return "| " + " | ".join([str(c) for c in lead] + [text] + [""] * blanks) + " |"
+
+
 def sod_table(records):
     rows = ["| scheme | n_left | N | L1(rho) | L1(P) | L1(vx) | contact blip | P plateau (exact) | steps | wall [s] | energy error |",
             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in sorted((r for r in records if r["test"] == "sod"), key=lambda r: (r["variant"], r["n"], SCHEMES.index(r["scheme"]))):
-        if "failed" in r:
-            rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {r['failed']} |" + " |" * 7)
+        row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 7)
+        if row:
+            rows.append(row)
             continue
         rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {_f(r['l1_rho'])} | {_f(r['l1_p'])} | {_f(r['l1_vx'])} | "
                     f"{_f(r['blip'], '{:.3f}')} | {_f(r['rarefaction_plateau'], '{:.3f}')} ({_f(r['p_star'], '{:.3f}')}) | "
@@ -541,9 +551,9 @@ def kh_table(records):
     rows = ["| setup | scheme | n | N | M(0) | M(1 tau)/M(0) | M(2 tau)/M(0) | M(3 tau)/M(0) | growth rate / linear | steps | wall [s] | energy error |",
             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in (r for r in records if r["test"] == "kh"):
-        if "not_applicable" in r or "failed" in r:
-            text = r.get("not_applicable") or r["failed"]
-            rows.append(f"| {r['variant']} | {r['scheme']} | {r['n']} | {r['N']} | {text} |  |  |  |  |  |  |  |")
+        row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], 7)
+        if row:
+            rows.append(row)
             continue
         rows.append(f"| {r['variant']} | {r['scheme']} | {r['n']} | {r['N']} | {_f(r['M0'])} | "
                     f"{_f(r.get('growth_1tau'), '{:.2f}')} | {_f(r.get('growth_2tau'), '{:.2f}')} | "
@@ -557,9 +567,9 @@ def mcnally_table(records):
     rows = ["| scheme | n | N | max dev. 0.5<=t<=1.5 | dev. at t=1 | M(1.5) (ref 0.148) | steps | wall [s] | energy error |",
             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in (r for r in records if r["test"] == "mcnally"):
-        if "not_applicable" in r or "failed" in r:
-            text = r.get("not_applicable") or r["failed"]
-            rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {text} |  |  |  |  |  |")
+        row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 5)
+        if row:
+            rows.append(row)
             continue
         rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {_f(100 * r['deviation'], '{:.0f}%')} | "
                     f"{_f(100 * r['deviation_t1'], '{:.0f}%')} | {_f(r['M_1_5'], '{:.4f}')} | {r['steps']} | "
@@ -574,10 +584,9 @@ def square_table(records):
         f"t={t:g}: inside / corners / intruders / v_rms / L1(P-2.5)" for t in times) + " | steps | wall [s] | energy error |"
     rows = [head, "| --- | --- | ---: | ---: | " + " | ".join("---" for _ in times) + " | ---: | ---: | ---: |"]
     for r in recs:
-        if "not_applicable" in r or "failed" in r:
-            text = r.get("not_applicable") or r["failed"]
-            rows.append(f"| {r['variant']} | {r['scheme']} | {r['n']} | {r['N']} | {text} |"
-                        + " |" * (len(times) + 2))
+        row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], len(times) + 2)
+        if row:
+            rows.append(row)
             continue
         cells = [f"{r[f'inside_fraction@{t:g}']:.3f} / {r[f'corner_retention@{t:g}']:.2f} / "
                  f"{r[f'outer_intruders@{t:g}']} / {r[f'v_rms@{t:g}']:.4f} / {r[f'p_l1@{t:g}']:.4f}" for t in times]
