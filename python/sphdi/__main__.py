@@ -7,13 +7,18 @@
     python -m sphdi validate [sod|kh|mcnally|square|all] [--n N ...] [--np N] [--out DIR]
         The seed's three tests (and McNally's KH test), quantitative tables and
         figures written to DIR (default out/validation).  --n overrides the
-        resolutions of every selected test.
+        resolutions of every selected test; --publish DOC fills DOC's generated
+        block with them (make validate: doc/validation.md).
+
+    python -m sphdi extremes [--quick] [--only TEST ...] [--out DIR] [--doc PAGE]
+        The stability envelope (strong shocks, contrasts, vacuum, resolution,
+        long runs, time step, energy scale) written to doc/stability.md.
 
     python -m sphdi metrics {sod,kh,mcnally,square,...} --n N DUMP [DUMP ...] [--t T]
-        The validation metrics of dumps written by those scripts (the scene is
-        rebuilt from its name and n): Sod L1 errors and contact blip at time T,
-        KH mode amplitude of every dump, square metrics of every dump against
-        the first.
+        The validation metrics of every snapshot in the dumps written by those
+        scripts, in time order (the scene is rebuilt from its name and n): Sod L1
+        errors and contact blip at the snapshot's time (ITEM: TIME, else T), KH
+        mode amplitude, square metrics against the first snapshot.
 
     python -m sphdi scene {sod,kh,kh-slab,kh-cube,mcnally,square,uniform} --n N -o FILE [--scripts]
         Write the initial particles as a LAMMPS data file (atom_style sph) and,
