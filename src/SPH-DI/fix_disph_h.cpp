@@ -558,26 +558,33 @@ void FixDISPHH::compute_sums(int /*setup*/)
   }
 
   velocity_needed = want_signal_velocity || (pair->viscosity().active() && pair->viscosity().balsara);
-  bigint capped = 0, nonconverged = 0, iterations = 0;
-  double h_needed = 0.0;
+  bigint iterations = 0;
+  // what the step's checks need, reduced over the ranks in one MAX and one SUM
+  // per pass (each reduction is a synchronisation of all ranks)
+  enum { OUTGROWN, H_NEEDED, KAPPA, MINUS_COURANT, NMAX };
+  enum { CAPPED, NONCONVERGED, ITERATIONS, ILLCONDITIONED, NSUM };
+  double max_of[NMAX];
+  bigint sum_of[NSUM];
   for (int pass = 0;; pass++) {
     if (rebuild) build_list(nlocal, nall);
     const double solve_start = MPI_Wtime();
-    capped = nonconverged = 0;
-    h_needed = 0.0;
-    int outgrown = 0;
+    bigint local_sum[NSUM] = {0, 0, 0, 0};
+    double local_max[NMAX] = {0.0, 0.0, 0.0, -1.0e300};
     for (int i = 0; i < nlocal; i++) {
-      const int status = solve_h(i, iterations, h_needed);
-      if (status == 2) capped++;
-      else if (status == 1) nonconverged++;
-      if (Kernel::support * h[i] > support_list.built_radius(i)) outgrown = 1;
+      const int status = solve_h(i, iterations, local_max[H_NEEDED]);
+      if (status == 2) local_sum[CAPPED]++;
+      else if (status == 1) local_sum[NONCONVERGED]++;
+      if (Kernel::support * h[i] > support_list.built_radius(i)) local_max[OUTGROWN] = 1.0;
     }
+    local_sum[ITERATIONS] = iterations;
+    local_conditioning(nlocal, local_max[KAPPA], local_sum[ILLCONDITIONED]);
+    if (cflcheck > 0.0) local_max[MINUS_COURANT] = -local_courant_limit(nlocal);
     solve_seconds += MPI_Wtime() - solve_start;
+    MPI_Allreduce(local_max, max_of, NMAX, MPI_DOUBLE, MPI_MAX, world);
+    MPI_Allreduce(local_sum, sum_of, NSUM, MPI_LMP_BIGINT, MPI_SUM, world);
     // a support that grew past its list radius may have missed neighbours:
     // send the new h to the ghosts, rebuild with it and solve again
-    int outgrown_any;
-    MPI_Allreduce(&outgrown, &outgrown_any, 1, MPI_INT, MPI_MAX, world);
-    if (!outgrown_any) break;
+    if (max_of[OUTGROWN] == 0.0) break;
     if (pass + 1 >= MAX_LIST_PASSES)
       error->all(FLERR,
                  "Fix disph/h: smoothing lengths kept growing past the neighbour-list margin "
@@ -590,18 +597,15 @@ void FixDISPHH::compute_sums(int /*setup*/)
 
 
   const bool need_switch = pair->viscosity().active() && pair->viscosity().balsara;
-  bigint local[3] = {capped, nonconverged, iterations}, global[3];
-  MPI_Allreduce(local, global, 3, MPI_LMP_BIGINT, MPI_SUM, world);
-  clamped_now = global[0];
-  if (global[0] > 0) {
-    double needed;
-    MPI_Allreduce(&h_needed, &needed, 1, MPI_DOUBLE, MPI_MAX, world);
-    if (!overflow_clamp) overflow_error(global[0], needed);
-    count_in_run(clamped_run, global[0], [&] {
+  const bigint capped = sum_of[CAPPED], nonconverged = sum_of[NONCONVERGED];
+  clamped_now = capped;
+  if (capped > 0) {
+    if (!overflow_clamp) overflow_error(capped, max_of[H_NEEDED]);
+    count_in_run(clamped_run, capped, [&] {
       return fmt::format("Fix disph/h: {} particles need a smoothing length above the limit {:.6g} "
                          "at step {} (the largest about {:.4g}): held at the limit with the "
                          "neighbours they have (overflow clamp)",
-                         global[0], hcap, update->ntimestep, needed);
+                         capped, hcap, update->ntimestep, max_of[H_NEEDED]);
     });
   }
   for (int i = 0; i < nlocal; i++)
@@ -611,18 +615,19 @@ void FixDISPHH::compute_sums(int /*setup*/)
                  "at step {}",
                  atom->tag[i], y[i], grad_h_factor[i], update->ntimestep);
 
-  if (global[1] > maxfail * atom->natoms)
+  if (nonconverged > maxfail * atom->natoms)
     error->all(FLERR,
                "Fix disph/h: {} of {} smoothing-length solves did not converge within maxiter = "
                "{} at step {} (more than maxfail = {} of them)",
-               global[1], atom->natoms, maxiter, update->ntimestep, maxfail);
-  count_in_run(nonconverged_run, global[1], [&] {
+               nonconverged, atom->natoms, maxiter, update->ntimestep, maxfail);
+  count_in_run(nonconverged_run, nonconverged, [&] {
     return fmt::format("Fix disph/h: {} particles did not converge within maxiter = {} at step {}",
-                       global[1], maxiter, update->ntimestep);
+                       nonconverged, maxiter, update->ntimestep);
   });
-  mean_iterations = atom->natoms > 0 ? static_cast<double>(global[2]) / atom->natoms : 0.0;
-  if (cflcheck > 0.0) check_time_step(nlocal);
-  check_conditioning(nlocal);
+  mean_iterations =
+      atom->natoms > 0 ? static_cast<double>(sum_of[ITERATIONS]) / atom->natoms : 0.0;
+  if (cflcheck > 0.0) check_time_step(-max_of[MINUS_COURANT]);
+  check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, need_switch ? 4 : 3);
@@ -668,18 +673,18 @@ void FixDISPHH::overflow_error(bigint count, double h_needed)
    the number density: 1 for equal-mass SSPH. DISPH's dV = x/y collapses where a
    cold particle's smoothed pressure comes from hot neighbours (kappa of 1e4-1e7
    at a blast wave, doc/stability.md): warned when above kappamax */
-void FixDISPHH::check_conditioning(int nlocal)
+void FixDISPHH::local_conditioning(int nlocal, double &kappa_max, bigint &above) const
 {
-  double kappa_local = 0.0;
-  bigint above_local = 0;
   for (int i = 0; i < nlocal; i++) {
     const double kappa = y[i] / (number_density[i] * x_weight[i]);
-    kappa_local = std::max(kappa_local, kappa);
-    if (kappa > kappamax) above_local++;
+    kappa_max = std::max(kappa_max, kappa);
+    if (kappa > kappamax) above++;
   }
-  bigint above;
-  MPI_Allreduce(&kappa_local, &kappa_now, 1, MPI_DOUBLE, MPI_MAX, world);
-  MPI_Allreduce(&above_local, &above, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+}
+
+void FixDISPHH::check_conditioning(double kappa_max, bigint above)
+{
+  kappa_now = kappa_max;
   // only the DISPH volume element is ill-conditioned this way (SSPH's is m/rho)
   if (pair->scheme().formulation != SPHDI::Formulation::DISPH) return;
   count_in_run(illconditioned_run, above, [&] {
@@ -693,17 +698,20 @@ void FixDISPHH::check_conditioning(int nlocal)
 /* dt against the Courant limit min_i 2h_i / v_sig,i (v_sig = 2 c_i unless fix
    disph/dt has the signal velocities computed): warn, once per run, when dt exceeds
    cflcheck times it; later steps are counted and reported at the end of the run */
-void FixDISPHH::check_time_step(int nlocal)
+double FixDISPHH::local_courant_limit(int nlocal) const
 {
-  // at setup fix disph/dt has not yet replaced the timestep placeholder
-  if (update->setupflag && want_signal_velocity) return;
   double limit = 1.0e300;
   for (int i = 0; i < nlocal; i++) {
     const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
     if (vsig > 0.0) limit = std::min(limit, Kernel::support * h[i] / vsig);
   }
-  double global_limit;
-  MPI_Allreduce(&limit, &global_limit, 1, MPI_DOUBLE, MPI_MIN, world);
+  return limit;
+}
+
+void FixDISPHH::check_time_step(double global_limit)
+{
+  // at setup fix disph/dt has not yet replaced the timestep placeholder
+  if (update->setupflag && want_signal_velocity) return;
   if (update->dt <= cflcheck * global_limit) return;
   if (cfl_violations == 0 && comm->me == 0)
     error->warning(FLERR,

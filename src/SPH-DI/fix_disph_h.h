@@ -128,8 +128,11 @@ class FixDISPHH : public Fix {
   double list_seconds, solve_seconds;    // time spent building the list and solving, this run
 
   void compute_sums(int setup);
-  void check_time_step(int nlocal);
-  void check_conditioning(int nlocal);
+  // the local parts are computed with each solve pass and reduced with its counts
+  double local_courant_limit(int nlocal) const;    // min_i 2h_i/v_sig,i of this rank
+  void local_conditioning(int nlocal, double &kappa_max, bigint &above) const;
+  void check_time_step(double global_limit);
+  void check_conditioning(double kappa_max, bigint above);
   [[noreturn]] void overflow_error(bigint count, double h_needed);
   void compute_weights(int nall);
   void build_list(int nlocal, int nall);
