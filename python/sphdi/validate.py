@@ -170,6 +170,11 @@ def _run(scene, scheme, times, workdir, nprocs, options, log=print):
     return res
 
 
+def _not_applicable_record(test, variant, scene, scheme, n):
+    """sph/idealgas in a gamma = 5/3 test: a row that says why it did not run."""
+    return dict(_base_record(test, variant, scene, scheme, n), not_applicable=NOT_APPLICABLE)
+
+
 def _failed_record(test, variant, scene, scheme, n, options, error):
     rec = _base_record(test, variant, scene, scheme, n)
     rec["options"] = describe_options(scheme, options, scene.dimension)
@@ -362,9 +367,7 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
             log(f"  kh seed {variant} n={n}: {scene.n} particles, tau_KH={tau:.4g}, t_end={times[-1]:.4g}")
             for scheme in schemes:
                 if scheme == "sph/idealgas":
-                    rec = _base_record("kh", variant, scene, scheme, n)
-                    rec["not_applicable"] = NOT_APPLICABLE
-                    records.append(rec)
+                    records.append(_not_applicable_record("kh", variant, scene, scheme, n))
                     continue
                 opts = _options(scheme, options, "kh", scene.dimension)
                 try:
@@ -408,9 +411,7 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
             if largest_schemes is not None and n == max(ns) and len(ns) > 1 and scheme not in largest_schemes:
                 continue
             if scheme == "sph/idealgas":
-                rec = _base_record("mcnally", "2d", scene, scheme, n)
-                rec["not_applicable"] = NOT_APPLICABLE
-                records.append(rec)
+                records.append(_not_applicable_record("mcnally", "2d", scene, scheme, n))
                 continue
             opts = _options(scheme, options, "mcnally", 2)
             try:
@@ -484,9 +485,7 @@ def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nproc
             log(f"  square {variant} n={n}: {scene.n} particles")
             for scheme in schemes:
                 if scheme == "sph/idealgas":
-                    rec = _base_record("square", variant, scene, scheme, n)
-                    rec["not_applicable"] = NOT_APPLICABLE
-                    records.append(rec)
+                    records.append(_not_applicable_record("square", variant, scene, scheme, n))
                     continue
                 opts = _options(scheme, options, "square", dim)
                 try:
