@@ -481,7 +481,7 @@ def sod(n_left=64, dimension=3, gamma=1.4, left=(1.0, 1.0), right=(0.125, 0.1),
 
 
 def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lattice_kind=None,
-                     jitter=0.0, seed=0):
+                     jitter=0.0, seed=0, density_ratio=2.0):
     """Kelvin-Helmholtz shear layer in the unit periodic box.
 
     variant='seed' (Price 2008 style, as in the seed report and Saitoh & Makino 2013):
@@ -500,6 +500,8 @@ def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lat
                   rho2 + rho_m exp((y - 3/4)/L),       U2 + U_m exp((y - 3/4)/L)   1/2 <= y < 3/4
                   rho1 - rho_m exp((3/4 - y)/L),       U1 - U_m exp((3/4 - y)/L)   3/4 <= y < 1
         vy = 0.01 sin(4 pi x), P = 2.5, gamma = 5/3.  Type 1 for 1/4 <= y < 3/4.
+        ``density_ratio`` rho2/rho1 (default McNally's 2; the seed's contrast 4
+        gives its setup with smoothed, well-posed interfaces).
         Equal masses: particles are placed in rows whose y positions come from
         the inverse cumulative mass M^-1 (see :func:`_mcnally_rows`); ``n`` =
         particles per unit length in the rho1 region.
@@ -518,7 +520,7 @@ def kelvin_helmholtz(variant="seed", n=64, dimension=2, slab_thickness=None, lat
             raise ValueError("the McNally et al. (2012) setup is 2-D")
         if jitter:
             raise ValueError("jitter is not supported for the McNally setup")
-        return _kh_mcnally(n, lattice_kind or "cubic")
+        return _kh_mcnally(n, lattice_kind or "cubic", density_ratio)
     raise ValueError(f"unknown KH variant {variant!r} (use 'seed' or 'mcnally')")
 
 
@@ -635,9 +637,9 @@ def _mcnally_rows(profile, n, lattice_kind):
     return row_y, counts, mass
 
 
-def _kh_mcnally(n, lattice_kind):
+def _kh_mcnally(n, lattice_kind, density_ratio=2.0):
     """McNally, Lyra & Passy (2012) KH setup with equal-mass rows; see :func:`kelvin_helmholtz`."""
-    profile = _McNallyProfile()
+    profile = _McNallyProfile(rho2=density_ratio)
     pressure, gamma, amplitude, wavelength = 2.5, 5.0 / 3.0, 0.01, 0.5
     hexagonal = _lattice_kind(lattice_kind) == "hex"
     row_y, counts, mass = _mcnally_rows(profile, n, lattice_kind)

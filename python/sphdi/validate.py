@@ -47,6 +47,7 @@ DEMO_SOD_N = 128
 KH_2D_N = (32, 64)
 KH_SLAB_N = (32,)
 KH_CUBE_N = (24,)
+KH_SMOOTH_N = (64, 128)    # the seed's 4:1 contrast with McNally's smoothed interfaces
 KH_SLAB_THICKNESS = 0.125
 MCNALLY_N = (64, 128, 256)
 MCNALLY_LARGEST_SCHEMES = ("disph",)   # schemes run at the largest McNally resolution (cost)
@@ -347,16 +348,20 @@ def _kh_scene(variant, n, lattice_kind):
                                        lattice_kind=lattice_kind)
     if variant == "cube":
         return scenes.kelvin_helmholtz("seed", n=n, dimension=3, lattice_kind=lattice_kind)
-    raise ValueError(f"unknown KH variant {variant!r} (2d, slab, cube)")
+    if variant == "smooth":
+        # equal-mass rows (McNally's builder has no glass); the seed's rho 4 | 1
+        return scenes.kelvin_helmholtz("mcnally", n=n, density_ratio=4.0)
+    raise ValueError(f"unknown KH variant {variant!r} (2d, slab, cube, smooth)")
 
 
 def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1, t_end_tau=3.0,
        every_tau=0.1, lattice_kind="glass", options=None, log=print):
     """The seed's KH test: ``variants`` = {variant: resolutions}, variant '2d',
-    'slab' (3-D, thickness KH_SLAB_THICKNESS) or 'cube'; n = particles per unit
+    'slab' (3-D, thickness KH_SLAB_THICKNESS), 'cube' or 'smooth' (2-D, McNally's smoothed
+    interfaces at the seed's 4:1 contrast, equal-mass rows); n = particles per unit
     length in the rho = 1 layer.  Runs to ``t_end_tau`` tau_KH with a snapshot
     every ``every_tau`` tau_KH; records M(t) and M at 1, 2, 3 tau_KH."""
-    variants = variants or {"2d": KH_2D_N, "slab": KH_SLAB_N, "cube": KH_CUBE_N}
+    variants = variants or {"2d": KH_2D_N, "slab": KH_SLAB_N, "cube": KH_CUBE_N, "smooth": KH_SMOOTH_N}
     records = []
     for variant, ns in variants.items():
         for n in ns:
@@ -709,7 +714,7 @@ def _figures(records, out, log=print):
         plots.sod_convergence(sod_recs, convergence_orders(records), os.path.join(out, "sod_convergence.png"))
         figs["Sod L1 convergence"] = "sod_convergence.png"
     kh_recs = [r for r in records if r["test"] == "kh" and "M" in r]
-    for variant in ("2d", "slab", "cube"):
+    for variant in ("2d", "slab", "cube", "smooth"):
         rs = [r for r in kh_recs if r["variant"] == variant]
         if not rs:
             continue
@@ -826,7 +831,8 @@ def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice
         if test == "sod":
             records += sod(ns or SOD_N, out=out, nprocs=nprocs, lattice_kind=lattice_kind, options=options, log=log)
         elif test == "kh":
-            variants = {v: (ns or d) for v, d in (("2d", KH_2D_N), ("slab", KH_SLAB_N), ("cube", KH_CUBE_N))}
+            variants = {v: (ns or d) for v, d in (("2d", KH_2D_N), ("slab", KH_SLAB_N), ("cube", KH_CUBE_N),
+                                                  ("smooth", KH_SMOOTH_N))}
             records += kh(variants, schemes=SCHEMES, out=out, nprocs=nprocs, lattice_kind=lattice_kind,
                           options=options, log=log)
         elif test == "mcnally":

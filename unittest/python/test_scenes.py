@@ -53,7 +53,11 @@ def _mcnally_hex():
 
 
 REGION_SCENES = [_sod2, _sod3, _kh2, _kh3, _kh_slab, _square2, _square2_hex, _square3, _uniform3_fcc]
-ALL_SCENES = REGION_SCENES + [_mcnally, _mcnally_hex]
+def _mcnally_ratio4():
+    return scenes.kelvin_helmholtz("mcnally", n=40, density_ratio=4.0)
+
+
+ALL_SCENES = REGION_SCENES + [_mcnally, _mcnally_hex, _mcnally_ratio4]
 
 
 def _dense_mask(scene):
@@ -155,12 +159,14 @@ def test_kh_seed_velocities():
     assert slab.box[2] == (0.0, 0.1)
 
 
-@pytest.mark.parametrize("build", [_mcnally, _mcnally_hex])
+@pytest.mark.parametrize("build", [_mcnally, _mcnally_hex, _mcnally_ratio4])
 def test_mcnally_profile(build):
-    """Equal-mass rows follow the cumulative mass of the smooth profile."""
+    """Equal-mass rows follow the cumulative mass of the smooth profile (McNally's
+    rho 1 | 2, or the seed's contrast 1 | 4)."""
     scene = build()
+    r2 = scene.meta["rho2"]
     m = scene.mass[0]
-    assert scene.n * m == pytest.approx(1.5, rel=1e-12)
+    assert scene.n * m == pytest.approx(0.5 * (1.0 + r2), rel=1e-12)
     y = np.sort(scene.x[:, 1])
     rows = np.unique(y)
     assert len(rows) == scene.meta["rows"]
@@ -168,17 +174,18 @@ def test_mcnally_profile(build):
     for y_cut in np.linspace(0.02, 0.98, 49):
         # Analytic mass below y_cut: M(y) on [0, 1/2], mirrored above.
         yy = np.linspace(0.0, y_cut, 20001)
-        mass_below = np.trapezoid(_mcnally_rho(yy), yy)
+        mass_below = np.trapezoid(_mcnally_rho(yy, r2), yy)
         assert abs(np.count_nonzero(y < y_cut) - mass_below / m) <= max_row
-    np.testing.assert_allclose(scene.rho, _mcnally_rho(scene.x[:, 1]))
+    np.testing.assert_allclose(scene.rho, _mcnally_rho(scene.x[:, 1], r2))
     assert scene.v[:, 1] == pytest.approx(0.01 * np.sin(4.0 * np.pi * scene.x[:, 0]))
-    far = np.abs(scene.x[:, 1] - 0.5) < 0.1
-    assert np.allclose(scene.v[far, 0], -0.5, atol=1e-3) and np.allclose(scene.rho[far], 2.0, atol=1e-3)
+    far = np.abs(scene.x[:, 1] - 0.5) < 0.05    # 8 smoothing lengths from the interfaces
+    assert np.allclose(scene.v[far, 0], -0.5, atol=1e-3) and np.allclose(scene.rho[far], r2, atol=1e-3)
+    assert scene.meta["tau_kh"] == pytest.approx((1 + r2) * 0.5 / np.sqrt(r2))
 
 
-def _mcnally_rho(y):
-    """McNally et al. (2012) density profile, written out piecewise."""
-    r1, r2, L = 1.0, 2.0, 0.025
+def _mcnally_rho(y, r2=2.0):
+    """McNally et al. (2012) density profile (rho1 = 1, rho2), written out piecewise."""
+    r1, L = 1.0, 0.025
     rm = 0.5 * (r1 - r2)
     return np.select([y < 0.25, y < 0.5, y < 0.75],
                      [r1 - rm * np.exp((y - 0.25) / L), r2 + rm * np.exp((0.25 - y) / L),
