@@ -92,7 +92,7 @@ def test_sod_errors_conservation_and_convergence(sod_records):
 
 @pytest.mark.xfail(strict=True, reason=(
     "the seed's claim does not hold: M(2 tau)/M(0) DISPH 0.63 vs SSPH 0.47 (1.4x) at n = 32, "
-    "0.31 vs 2.23 at n = 64 (make validate); by 2 tau the mode has saturated and M depends on "
+    "0.30 vs 2.23 at n = 64 (make validate); by 2 tau the mode has saturated and M depends on "
     "tiny perturbations (output every 0.25 tau instead of 0.1 tau gives 2.1x at n = 32): "
     "see doc/validation.md"))
 def test_kh_seed_2d_disph_grows_2x_more(kh_records):
