@@ -338,19 +338,16 @@ def publish(results, markdown_text, doc, out):
     import shutil
     from pathlib import Path
 
-    begin = "<!-- begin: written by make bench (bench/run.py --publish doc/performance.md) -->"
-    end = "<!-- end: written by make bench -->"
-    text = Path(doc).read_text()
-    if begin not in text or end not in text:
-        raise ValueError(f"{doc} has no generated block ({begin} ... {end})")
+    from sphdi import docs
+
     figures = Path(doc).parent / "figures"
     figures.mkdir(exist_ok=True)
     shutil.copyfile(f"{out}/pareto.png", figures / "pareto.png")
     body = (markdown_text.replace("\n## ", "\n### ").replace("# SPH-DI benchmarks", "## Results of `make bench`", 1)
             + "\n![error against wall time](figures/pareto.png)\n\n### Reading of the trade (generated)\n\n"
             + results["reading"] + "\n")
-    head, rest = text.split(begin, 1)
-    Path(doc).write_text(f"{head}{begin}\n{body}{end}{rest.split(end, 1)[1]}")
+    docs.fill_block(doc, "<!-- begin: written by make bench (bench/run.py --publish doc/performance.md) -->",
+                    "<!-- end: written by make bench -->", body)
 
 
 def main(argv=None):

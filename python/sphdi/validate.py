@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, run, scenes
+from . import analysis, docs, run, scenes
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 NOT_APPLICABLE = ("n/a: pair sph/idealgas is hard-wired to gamma = 1.4 and cannot represent "
@@ -805,13 +805,8 @@ def publish(records, out, figs, extra, doc):
             stale.unlink()
     for name in figs.values():
         shutil.copyfile(os.path.join(out, name), figure_dir / name)
-    text = Path(doc).read_text()
-    if PUBLISH_BEGIN not in text or PUBLISH_END not in text:
-        raise ValueError(f"{doc} has no '{PUBLISH_BEGIN}' ... '{PUBLISH_END}' block to fill")
-    head, rest = text.split(PUBLISH_BEGIN, 1)
-    tail = rest.split(PUBLISH_END, 1)[1]
-    body = _report_body(records, figs, extra, figure_dir="figures/validation/")
-    Path(doc).write_text(f"{head}{PUBLISH_BEGIN}\n{body}\n{PUBLISH_END}{tail}")
+    docs.fill_block(doc, PUBLISH_BEGIN, PUBLISH_END,
+                    _report_body(records, figs, extra, figure_dir="figures/validation/"))
 
 
 def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice_kind="glass", options=None,
