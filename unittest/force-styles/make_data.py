@@ -1,4 +1,5 @@
-"""Writes tests/data.sph, the atoms of the force-style tests: 125 particles of two
+"""Writes tests/data.sph (atom_style sph) and tests/data.sph_charge (atom_style
+hybrid sph charge, zero charges: pair grav/long sets them from the masses), the atoms of the force-style tests: 125 particles of two
 types (masses 1 and 2) on a 5^3 lattice of a periodic box of side 5, jittered by
 0.3 of the spacing, with random velocities and internal energies, so that every
 term of the pair styles (pressure gradient, viscosity of approaching pairs, the
@@ -26,14 +27,21 @@ def main():
     lines = ["SPH-DI force-style test gas (unittest/force-styles/make_data.py)", "",
              f"{len(x)} atoms", "2 atom types", "",
              f"0.0 {n:.1f} xlo xhi", f"0.0 {n:.1f} ylo yhi", f"0.0 {n:.1f} zlo zhi", "",
-             "Masses", ""] + [f"{t} {m!r}" for t, m in mass.items()] + ["", "Atoms # sph", ""]
+             "Masses", ""] + [f"{t} {m!r}" for t, m in mass.items()] + [""]
     # atom_style sph: id type rho esph cv x y z (esph is the energy m u)
-    lines += [f"{i + 1} {t} 1.0 {float(mass[t] * u[i])!r} 1.0 {float(x[i, 0])!r} {float(x[i, 1])!r} {float(x[i, 2])!r}"
+    header = lines
+    lines = header + ["Atoms # sph", ""] + [f"{i + 1} {t} 1.0 {float(mass[t] * u[i])!r} 1.0 {float(x[i, 0])!r} {float(x[i, 1])!r} {float(x[i, 2])!r}"
               for i, t in enumerate(types.tolist())]
-    lines += ["", "Velocities", ""]
-    lines += [f"{i + 1} {float(v[i, 0])!r} {float(v[i, 1])!r} {float(v[i, 2])!r}" for i in range(len(x))]
+    velocities = ["", "Velocities", ""]
+    velocities += [f"{i + 1} {float(v[i, 0])!r} {float(v[i, 1])!r} {float(v[i, 2])!r}" for i in range(len(x))]
     with open(os.path.join(HERE, "tests", "data.sph"), "w") as f:
-        f.write("\n".join(lines) + "\n")
+        f.write("\n".join(lines + velocities) + "\n")
+    # atom_style hybrid sph charge: id type x y z rho esph cv q
+    hybrid = header + ["Atoms # hybrid", ""]
+    hybrid += [f"{i + 1} {t} {float(x[i, 0])!r} {float(x[i, 1])!r} {float(x[i, 2])!r} 1.0 "
+               f"{float(mass[t] * u[i])!r} 1.0 0.0" for i, t in enumerate(types.tolist())]
+    with open(os.path.join(HERE, "tests", "data.sph_charge"), "w") as f:
+        f.write("\n".join(hybrid + velocities) + "\n")
 
 
 if __name__ == "__main__":
