@@ -48,3 +48,9 @@ add_executable(test_cosmology test_cosmology.cpp ${PROJECT_SOURCE_DIR}/src/SPH-D
 target_include_directories(test_cosmology PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_cosmology PRIVATE GTest::gtest_main)
 add_test(NAME cosmology COMMAND test_cosmology)
+
+# individual time steps: the bins, the integer timeline, the limiter (header-only)
+add_executable(test_timebins test_timebins.cpp)
+target_include_directories(test_timebins PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+target_link_libraries(test_timebins PRIVATE GTest::gtest_main)
+add_test(NAME timebins COMMAND test_timebins)
