@@ -124,11 +124,17 @@ void PairDISPH::particle_terms(int nall)
   const double *h = fix_h->h;
   // instantiated twice: for an all-gas run the test is compiled out
   const FixDISPHH::GasTest gas_of = fix_h->gas_test();
+  const bool conduct = conduction_.active();
+  if (conduct && static_cast<int>(cond_u.size()) < nall) {
+    cond_u.assign(nmax > nall ? nmax : nall, 0.0);
+    cond_p.assign(cond_u.size(), 0.0);
+  }
   auto loop = [&](auto gas) {
     const int dim = domain->dimension;
     for (int i = 0; i < nall; i++) {
       if (!gas(i)) {    // in no pair: no terms
         hinvw[i] = gnormw[i] = qw[i] = rhow[i] = 0.0;
+        if (conduct) cond_u[i] = cond_p[i] = 0.0;
         continue;
       }
       const double m = mass_of(i);
@@ -139,6 +145,10 @@ void PairDISPH::particle_terms(int nall)
       gnormw[i] = kernel_->sigma() * SPHDI::ipow(hinvw[i], dim + 1);
       qw[i] = (x / y[i]) * (p / y[i]);    // x P / y^2 without under/overflow of y^2
       rhow[i] = scheme_.mass_density(y[i], m, esph[i], g);
+      if (conduct) {
+        cond_u[i] = esph[i] / m;
+        cond_p[i] = p;
+      }
     }
   };
   if (!gas_of.mask) return loop([](int) { return true; });
@@ -163,6 +173,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const double *bswitch = fix_h->balsara;
   const double *cs = fix_h->sound_speed;
   const bool visc = viscosity_.active();
+  const bool conduct = conduction_.active();
   const bool use_switch = visc && viscosity_.balsara;
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
@@ -238,6 +249,14 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
         }
         dei_pair += heat;
         dej_pair += heat;
+      }
+      if (conduct) {
+        const double vsig_u = conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j],
+                                                       dvdr * rinv, units_);
+        const double rate = conduction_.pair_rate(mi, mass_of(j), cond_u[i], cond_u[j], rhow[i],
+                                                  rhow[j], vsig_u, -0.5 * (gi + gj));
+        dei_pair += rate;
+        dej_pair -= rate;
       }
 
       fxi += delx * fpair;
@@ -321,12 +340,13 @@ void PairDISPH::allocate()
 }
 
 /* pair_style disph disph|ssph [kernel K] [gradient tc92|exact] [viscosity A B]
-   [switch balsara|none] [exponent K] [energy integrate|fixed] */
+   [switch balsara|none] [exponent K] [energy integrate|fixed]
+   [conduction ALPHA_U price|velocity] */
 namespace {
 bool is_settings_keyword(const std::string &word)
 {
   return word == "kernel" || word == "gradient" || word == "viscosity" || word == "exponent" ||
-      word == "switch" || word == "energy";
+      word == "switch" || word == "energy" || word == "conduction";
 }
 }    // namespace
 
@@ -352,6 +372,7 @@ void PairDISPH::settings(int narg, char **arg)
   viscosity_.balsara = false;
   scheme_.exponent = 1.0;
   energy_fixed = 0;
+  conduction_ = SPHDI::Conduction();
 
   auto need = [&](int n, const char *kw) {
     if (iarg + n >= narg)
@@ -417,6 +438,20 @@ void PairDISPH::settings(int narg, char **arg)
       else
         error->all(FLERR, "Pair style disph: unknown energy '{}' (expected integrate or fixed)", e);
       iarg += 2;
+    } else if (kw == "conduction") {
+      need(2, "conduction");
+      conduction_.alpha = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(conduction_.alpha >= 0.0))
+        error->all(FLERR, "Pair style disph: conduction ALPHA_U must be >= 0, got {}",
+                   arg[iarg + 1]);
+      try {
+        conduction_.signal = SPHDI::Conduction::parse(arg[iarg + 2]);
+      } catch (std::invalid_argument &) {
+        error->all(FLERR,
+                   "Pair style disph: unknown conduction signal '{}' (expected price or velocity)",
+                   arg[iarg + 2]);
+      }
+      iarg += 3;
     } else {
       error->all(FLERR, "Pair style disph: unknown keyword '{}'", kw);
     }
@@ -510,6 +545,12 @@ void PairDISPH::init_style()
     int dim = -1;
     comoving_ = static_cast<const SPHDI::ComovingFactors *>(fix->extract("comoving_factors", dim));
   }
+  // the a-factors of the conduction term (comoving u, P and rho, peculiar velocities)
+  // are not derived: refuse rather than run it with the wrong factors
+  if (comoving_ && conduction_.active())
+    error->all(FLERR,
+               "Pair style disph: keyword conduction is not available in a comoving run (fix "
+               "disph/cosmo); use conduction 0, or run without fix disph/cosmo");
   kernel_ = std::make_unique<Kernel>(kernel_type, domain->dimension, gradient_tc92 != 0);
   // the neighbor pairs come from fix disph/h (supports vary per particle); the
   // cutoff returned by init_one only sets the ghost-atom range
@@ -587,21 +628,29 @@ void PairDISPH::write_restart_settings(FILE *fp)
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
   fwrite(&scheme_.exponent, sizeof(double), 1, fp);
+  const int signal = static_cast<int>(conduction_.signal);
+  fwrite(&conduction_.alpha, sizeof(double), 1, fp);
+  fwrite(&signal, sizeof(int), 1, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
-  int flags[5];
+  int flags[5], signal = 0;
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.beta, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &conduction_.alpha, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &signal, sizeof(int), 1, fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&viscosity_.beta, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&scheme_.exponent, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&conduction_.alpha, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&signal, 1, MPI_INT, 0, world);
+  conduction_.signal = static_cast<SPHDI::ConductionSignal>(signal);
   scheme_.formulation = static_cast<Formulation>(flags[0]);
   kernel_type = static_cast<KernelType>(flags[1]);
   gradient_tc92 = flags[2];
@@ -636,5 +685,6 @@ void *PairDISPH::extract(const char *name, int &dim)
 
 double PairDISPH::memory_usage()
 {
-  return Pair::memory_usage() + 4.0 * nmax * sizeof(double);
+  return Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
+      (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
 }

@@ -13,6 +13,7 @@ PairStyle(disph,PairDISPH);
 
 #include "atom.h"
 #include "pair.h"
+#include "sphdi_conduction.h"
 #include "sphdi_cosmology.h"
 #include "sphdi_formulation.h"
 #include "sphdi_kernel.h"
@@ -21,6 +22,7 @@ PairStyle(disph,PairDISPH);
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace LAMMPS_NS {
 
@@ -46,6 +48,7 @@ class PairDISPH : public Pair {
   const SPHDI::Scheme &scheme() const { return scheme_; }
   const SPHDI::Kernel &kernel() const { return *kernel_; }
   const SPHDI::Viscosity &viscosity() const { return viscosity_; }
+  const SPHDI::Conduction &conduction() const { return conduction_; }
   const SPHDI::Units &units() const { return units_; }
   double gamma_of(int type) const { return gamma[type]; }
   // the gas types: those given a coefficient (under hybrid/overlay not all need one)
@@ -62,6 +65,7 @@ class PairDISPH : public Pair {
   SPHDI::KernelType kernel_type;
   int gradient_tc92;    // 1 = Thomas & Couchman gradient (cubic only)
   SPHDI::Viscosity viscosity_;
+  SPHDI::Conduction conduction_;    // artificial conduction of u (off by default)
   SPHDI::Units units_;     // of the unit style, set at init
   int energy_fixed;        // 1 = energy fixed: desph = 0, esph stays constant
   std::string double_integration_warned;    // the last such warning, not repeated
@@ -78,6 +82,7 @@ class PairDISPH : public Pair {
   double *rhow;    // mass density
   double *hinvw;   // 1 / h
   double *gnormw;  // sigma / h^(D+1): dW/dr = gnorm * dw(r/h)
+  std::vector<double> cond_u, cond_p;    // u and P for the conduction (when it is on)
 
   void allocate();
   void set_gamma(int ilo, int ihi, double value);

@@ -19,6 +19,12 @@ target_include_directories(test_units PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_units PRIVATE GTest::gtest_main)
 add_test(NAME units COMMAND test_units)
 
+# artificial conduction: header-only, no LAMMPS needed
+add_executable(test_conduction test_conduction.cpp)
+target_include_directories(test_conduction PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+target_link_libraries(test_conduction PRIVATE GTest::gtest_main)
+add_test(NAME conduction COMMAND test_conduction)
+
 # the perfect-lattice check: LAMMPS-free
 add_executable(test_lattice test_lattice.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_lattice.cpp)
 target_include_directories(test_lattice PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)

@@ -51,8 +51,11 @@ def separations(x, box_lengths, periodic):
 
 
 def evaluate(x, v, mass, esph, gamma, h, dim, box_lengths, periodic, formulation="disph",
-             kernel="cubic", tc92=True, alpha=0.0, beta=3.0, balsara=False, exponent=1.0):
-    """Sums, forces m a, and m du/dt for every particle (doc/theory.md, sections 5, 6)."""
+             kernel="cubic", tc92=True, alpha=0.0, beta=3.0, balsara=False, exponent=1.0,
+             conduction=0.0, conduction_signal="price"):
+    """Sums, forces m a, and m du/dt for every particle (doc/theory.md, sections 5, 6);
+    ``conduction`` = alpha_u of the artificial conduction (its share of m du/dt is
+    also returned alone, as ``conduction_desph``)."""
     n = len(mass)
     d = separations(np.asarray(x, float), box_lengths, periodic)
     r = np.sqrt((d**2).sum(-1))
@@ -118,9 +121,22 @@ def evaluate(x, v, mass, esph, gamma, h, dim, box_lengths, periodic, formulation
         gbar = 0.5 * (gi + gj)
         fpair = fpair - mm * Pi * gbar * rinv
         dedt = dedt + (0.5 * mm * Pi * gbar * rinv * dvdr).sum(1)
+    dedt_conduction = np.zeros(n)
+    if conduction > 0:
+        rhobar = 0.5 * (rho[:, None] + rho[None, :])
+        if conduction_signal == "price":
+            vsig_u = np.sqrt(np.abs(P[:, None] - P[None, :]) / rhobar)
+        else:
+            vsig_u = np.abs(dvdr * rinv)
+        gbar_abs = 0.5 * np.abs(gi + gj)
+        du = u[:, None] - u[None, :]
+        mm = mass[:, None] * mass[None, :]
+        dedt_conduction = (-conduction * mm * vsig_u * du * gbar_abs / rhobar).sum(1)
+        dedt = dedt + dedt_conduction
     force = (fpair[..., None] * d).sum(1)
     support = SUPPORT * h
     neighbors = ((r < support[:, None]) & ~np.eye(n, dtype=bool)).sum(1)
     measure = unit_ball(dim) * (2 * h) ** dim * yt / xtw
-    return dict(y=y, yt=yt, A=A, P=P, rho=rho, force=force, desph=dedt, number_density=number_density,
+    return dict(y=y, yt=yt, A=A, P=P, rho=rho, force=force, desph=dedt, conduction_desph=dedt_conduction,
+                number_density=number_density,
                 neighbors=neighbors, measure=measure, r=r)

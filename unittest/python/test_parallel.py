@@ -14,9 +14,9 @@ def data_file(tmp_path_factory):
     return S.write_random_gas(tmp_path_factory.mktemp("parallel"), 8, seed=21)
 
 
-def script(formulation, newton="on", steps=20, extra_before_run="", restart=None):
+def script(formulation, newton="on", steps=20, extra_before_run="", restart=None, pair_extra=""):
     setup = f"read_restart {restart}" if restart else "read_data gas.data"
-    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch balsara\n"
+    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch balsara {pair_extra}\n"
                                "pair_coeff * * 1.6666666666666667")
     return f"""
 units lj
@@ -65,4 +65,27 @@ def test_restart_continues_trajectory(data_file):
         "write_restart half.restart\n")
     restarted, _ = run(data_file, 2, script("disph", steps=10, restart="half.restart"))
     # both continued from step 10 with a new setup; restart must not change anything
+    assert max_rel_diff(two_runs, restarted) < 1e-10
+
+
+@pytest.mark.parametrize("formulation,signal", [("disph", "price"), ("ssph", "velocity")])
+def test_conduction_ranks_agree(data_file, formulation, signal):
+    """The conduction term (pairs with ghosts on both owners' sides) is the same on
+    1 and 2 ranks, and it changes the run (so the comparison can fail)."""
+    extra = f"conduction 1 {signal}"
+    ref, _ = run(data_file, 1, script(formulation, pair_extra=extra))
+    other, log = run(data_file, 2, script(formulation, pair_extra=extra))
+    assert ranks(log) == 2
+    assert max_rel_diff(ref, other) < 1e-10
+    plain, _ = run(data_file, 1, script(formulation))
+    assert np.abs(plain["c_st[5]"] / ref["c_st[5]"] - 1).max() > 1e-4
+
+
+def test_conduction_restarts(data_file):
+    """The conduction keyword is in the restart file: a restarted run continues
+    with it to round-off."""
+    extra = "conduction 1 price"
+    two_runs, _ = run(data_file, 1, script("disph", steps=10, extra_before_run="run 10", pair_extra=extra))
+    run(data_file, 1, script("disph", steps=10, pair_extra=extra) + "write_restart half.restart\n")
+    restarted, _ = run(data_file, 1, script("disph", steps=10, restart="half.restart"))
     assert max_rel_diff(two_runs, restarted) < 1e-10

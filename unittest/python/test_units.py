@@ -72,9 +72,9 @@ def scales(style):
 SCENE = scenes.sod(n_left=32, dimension=2, lattice_kind="hex", cross_section_cells=4)
 
 
-def run_tube(style, tmp_path, gravity=False, fixed_dt=None, steps=STEPS):
-    """The tube in unit style ``style``; returns the final state and the thermo rows,
-    converted back to lj units."""
+def run_tube(style, tmp_path, gravity=False, fixed_dt=None, steps=STEPS, pair_extra=""):
+    """The tube in unit style ``style`` (``pair_extra``: more pair disph keywords);
+    returns the final state and the thermo rows, converted back to lj units."""
     s = scales(style)
     sc = SCENE
     lo = np.array([b[0] for b in sc.box])
@@ -82,7 +82,7 @@ def run_tube(style, tmp_path, gravity=False, fixed_dt=None, steps=STEPS):
     x = (sc.x - lo) * s["length"]
     x[:, 2] = 0.0
     speed = s["length"] / s["time"]
-    pair = "disph disph viscosity 1.0 3.0 switch balsara"
+    pair = f"disph disph viscosity 1.0 3.0 switch balsara {pair_extra}"
     coeffs = None
     if gravity:
         G = 0.5 * s["energy"] * s["length"] / s["mass"] ** 2
@@ -169,6 +169,26 @@ def test_same_tube_in_every_unit_style(reference, tmp_path, style, gravity):
     print(style, gravity, {k: f"{v:.2e}" for k, v in d.items()})
     assert max(d.values()) < tol, d
     assert energy_change(run) == pytest.approx(energy_change(reference[gravity]), abs=tol)
+
+
+@pytest.fixture(scope="module")
+def conduction_reference(tmp_path_factory):
+    path = tmp_path_factory.mktemp("lj_conduction")
+    return {signal: run_tube("lj", path, pair_extra=f"conduction 1 {signal}")
+            for signal in ("price", "velocity")}
+
+
+@pytest.mark.parametrize("signal", ["price", "velocity"])
+@pytest.mark.parametrize("style", list(STYLE_UNITS))
+def test_conduction_same_in_every_unit_style(reference, conduction_reference, tmp_path, style, signal):
+    """The artificial conduction's signal speed (a speed from |dP|/rho, a specific
+    energy) and its energy rate convert like the rest of the equations: the tube
+    with conduction is the lj one in every style, and differs from the tube without."""
+    ref = conduction_reference[signal]
+    assert relative_differences(ref, reference[False])["u"] > 1e-4
+    run = run_tube(style, tmp_path, pair_extra=f"conduction 1 {signal}")
+    d = relative_differences(run, ref)
+    assert max(d.values()) < tolerance(style), d
 
 
 def courant_warning(log):
