@@ -8,6 +8,8 @@
    and the mirrored terms to j, so momentum and total energy are conserved to
    round-off for any choice of (x, xt). Velocities are atom->vest, the estimate of
    v at the time of the positions that fix sph provides.
+   The artificial conduction (keyword conduction, sphdi_conduction.h) adds to
+   m_i du_i/dt a rate whose negative goes to j: it moves thermal energy only.
 
    In a comoving run (fix disph/cosmo, template argument COSMO) positions and h are
    comoving, velocities peculiar and esph comoving: the viscosity sees the physical
