@@ -395,25 +395,26 @@ def plot_noh(entries, path):
 # ---------------------------------------------------------------------------
 
 
-def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None):
+def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None, pair_extra=""):
     """The blip: max |P/P0 - 1| at t = 0 on the unperturbed lattice; the dynamics
     (shape, velocities, time step) from the lattice jittered by ``jitter``
-    spacings, run to ``t_end``."""
+    spacings, run to ``t_end``; ``pair_extra``: more pair disph keywords."""
     from . import analysis, extreme_scenes
 
-    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{scheme}")
+    label = scheme_label(scheme, pair_extra)
+    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{label.replace(' ', '_')}")
     # SSPH with unequal masses needs a larger h at the interface than at the start
     still = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode)
-    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3")
+    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3", pair_extra=pair_extra)
     p0 = still.meta["pressure"]
     blip0 = float(np.max(np.abs(probe.snapshots[0]["c_st[3]"] / p0 - 1.0))) if probe.snapshots else float("nan")
     scene = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode, jitter=jitter, seed=1)
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3")
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3", pair_extra=pair_extra)
     param = f"ratio {ratio:g} ({'equal spacing, heavy' if mode == 'mass' else 'equal mass, dense'})"
     dt = case.thermo.get("dt", np.array([np.nan])) if case.thermo else np.array([np.nan])
     bad, why = _failed(case)
     if bad:
-        return record("contact", scheme, param, scene, case, "failed", why, {"blip t=0": blip0})
+        return record("contact", label, param, scene, case, "failed", why, {"blip t=0": blip0})
     s0, s1 = case.snapshots[0], case.snapshots[-1]
     v = np.column_stack([s1["vx"], s1["vy"]])
     m = analysis.square_metrics(s0["x"], s0["y"], s1["x"], s1["y"], s0["type"] == 1, s1["c_st[3]"], v,
@@ -433,9 +434,9 @@ def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=Non
         if m["corner_retention"] < 0.5:
             why.append(f"square rounds off (corner retention {m['corner_retention']:.2f})")
         outcome, why = "stable", "; ".join(why)
-    rec = record("contact", scheme, param, scene, case, outcome, why, numbers)
+    rec = record("contact", label, param, scene, case, outcome, why, numbers)
     if figures is not None:
-        figures.append(("contact", ratio, mode, scheme, s1, scene))
+        figures.append(("contact", ratio, mode, label, s1, scene))
     return rec
 
 

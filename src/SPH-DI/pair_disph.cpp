@@ -75,7 +75,7 @@ const SPHDI::ComovingFactors PairDISPH::static_factors{};
 
 PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
-    energy_fixed(0), gamma(nullptr), cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
+    energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr), cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -342,7 +342,7 @@ void PairDISPH::allocate()
 }
 
 /* pair_style disph disph|ssph [kernel K] [gradient tc92|exact] [viscosity A B]
-   [switch balsara|none] [exponent K] [energy integrate|fixed]
+   [switch balsara|none] [exponent K|auto C] [energy integrate|fixed]
    [conduction ALPHA_U price|velocity] */
 namespace {
 bool is_settings_keyword(const std::string &word)
@@ -373,6 +373,8 @@ void PairDISPH::settings(int narg, char **arg)
   viscosity_ = SPHDI::Viscosity();
   viscosity_.balsara = false;
   scheme_.exponent = 1.0;
+  exponent_contrast = 0.0;
+  exponent_resolved = false;
   energy_fixed = 0;
   conduction_ = SPHDI::Conduction();
 
@@ -414,11 +416,21 @@ void PairDISPH::settings(int narg, char **arg)
       iarg += 3;
     } else if (kw == "exponent") {
       need(1, "exponent");
-      scheme_.exponent = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      if (!(scheme_.exponent > 0.0 && scheme_.exponent <= 1.0))
-        error->all(FLERR, "Pair style disph: exponent must be in (0,1], got {}", arg[iarg + 1]);
       if (scheme_.formulation != Formulation::DISPH)
         error->all(FLERR, "Pair style disph: keyword exponent applies to formulation disph only");
+      if (strcmp(arg[iarg + 1], "auto") == 0) {
+        need(2, "exponent auto");
+        exponent_contrast = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (!(exponent_contrast > 1.0))
+          error->all(FLERR, "Pair style disph: exponent auto CONTRAST must be > 1, got {}",
+                     arg[iarg + 2]);
+        iarg += 3;
+        continue;
+      }
+      scheme_.exponent = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      exponent_contrast = 0.0;
+      if (!(scheme_.exponent > 0.0 && scheme_.exponent <= 1.0))
+        error->all(FLERR, "Pair style disph: exponent must be in (0,1], got {}", arg[iarg + 1]);
       iarg += 2;
     } else if (kw == "switch") {
       need(1, "switch");
@@ -553,11 +565,42 @@ void PairDISPH::init_style()
     error->all(FLERR,
                "Pair style disph: keyword conduction is not available in a comoving run (fix "
                "disph/cosmo); use conduction 0, or run without fix disph/cosmo");
+  if (exponent_contrast > 0.0 && !exponent_resolved) resolve_exponent();
   kernel_ = std::make_unique<Kernel>(kernel_type, domain->dimension, gradient_tc92 != 0);
   // the neighbor pairs come from fix disph/h (supports vary per particle); the
   // cutoff returned by init_one only sets the ghost-atom range
   fix_h->start_run_limit();
   cut_global = fix_h->neighbor_cutoff();
+}
+
+/* exponent auto C: at the first run, k = min(1, ln C / ln R) with R the ratio of the
+   largest to the smallest (gamma-1) m u of the gas, so that the volume weights
+   x = ((gamma-1) m u)^k span at most the factor C; kept for the later runs (a
+   scheme that changed between runs would change the volume elements of the same
+   particles) and written to restart files as the number. */
+void PairDISPH::resolve_exponent()
+{
+  double lo = INFINITY, hi = 0.0;
+  const int *type = atom->type;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!is_gas_type(type[i])) continue;
+    const double e = (gamma[type[i]] - 1.0) * atom->esph[i];
+    lo = e < lo ? e : lo;
+    hi = e > hi ? e : hi;
+  }
+  double range[2] = {-lo, hi};
+  MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MAX, world);
+  lo = -range[0];
+  hi = range[1];
+  // no gas yet, or an energy <= 0 (fix disph/h stops the run on it): decide later
+  if (!(lo > 0.0) || !std::isfinite(hi)) return;
+  scheme_.exponent = SPHDI::Scheme::exponent_for_contrast(hi / lo, exponent_contrast);
+  exponent_resolved = true;
+  if (comm->me == 0)
+    utils::logmesg(lmp,
+                   "Pair style disph: exponent auto {}: (gamma-1) m u of the gas spans a factor "
+                   "{:.4g}, energy exponent k = {:.6g}\n",
+                   exponent_contrast, hi / lo, scheme_.exponent);
 }
 
 /* At the start of a run: every gas atom (of fix disph/h's group) must be in a fix that integrates esph from

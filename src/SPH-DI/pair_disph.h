@@ -68,6 +68,8 @@ class PairDISPH : public Pair {
   SPHDI::Conduction conduction_;    // artificial conduction of u (off by default)
   SPHDI::Units units_;     // of the unit style, set at init
   int energy_fixed;        // 1 = energy fixed: desph = 0, esph stays constant
+  double exponent_contrast;    // exponent auto C: C (> 1), 0 = the exponent as given
+  bool exponent_resolved;      // exponent auto: k chosen at the first run, kept after
   std::string double_integration_warned;    // the last such warning, not repeated
   std::unique_ptr<SPHDI::Kernel> kernel_;
   double *gamma;        // per type, 1..ntypes
@@ -89,6 +91,7 @@ class PairDISPH : public Pair {
   double read_gamma_file(const char *file);
   void particle_terms(int nall);
   void check_time_integration();
+  void resolve_exponent();
   template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint pair_loop();
 };
 

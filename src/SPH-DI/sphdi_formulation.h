@@ -69,6 +69,15 @@ struct Scheme {
     return a * dy_dh / (1.0 + a * dyt_dh);
   }
 
+  // the exponent chosen from the scene: the largest k <= 1 for which the volume
+  // weights x = ((gamma-1) m u)^k of a gas whose (gamma-1) m u spans a factor
+  // energy_ratio (max/min >= 1) span at most the factor contrast (> 1)
+  static double exponent_for_contrast(double energy_ratio, double contrast)
+  {
+    if (!(energy_ratio > contrast)) return 1.0;
+    return std::log(contrast) / std::log(energy_ratio);
+  }
+
   static Formulation parse(const std::string &name);
   static const char *name(Formulation f) { return f == Formulation::DISPH ? "disph" : "ssph"; }
 };

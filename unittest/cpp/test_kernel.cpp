@@ -119,6 +119,23 @@ TEST(Formulation, DisphEqualsSsphForUniformState)
   EXPECT_NEAR(f_s, 1.0 / (1.0 + h / (3.0 * rho) * drho_dh), 1e-14);
 }
 
+// exponent auto C: the weights ((gamma-1) m u)^k of a gas whose energies span a
+// factor R span exactly C when R > C, and k = 1 (plain DISPH) otherwise
+TEST(Formulation, ExponentForContrast)
+{
+  using SPHDI::Scheme;
+  EXPECT_EQ(Scheme::exponent_for_contrast(1.0, 100.0), 1.0);
+  EXPECT_EQ(Scheme::exponent_for_contrast(100.0, 100.0), 1.0);
+  EXPECT_EQ(Scheme::exponent_for_contrast(50.0, 100.0), 1.0);
+  for (double R : {1.0e3, 5.7e9, 1.0e100}) {
+    const double k = Scheme::exponent_for_contrast(R, 100.0);
+    EXPECT_GT(k, 0.0);
+    EXPECT_LT(k, 1.0);
+    EXPECT_NEAR(std::pow(R, k), 100.0, 1e-10 * 100.0) << R;
+  }
+  EXPECT_NEAR(Scheme::exponent_for_contrast(1.0e6, 100.0), 1.0 / 3.0, 1e-15);
+}
+
 TEST(Viscosity, SignalVelocityAndSwitch)
 {
   SPHDI::Viscosity visc;

@@ -1,6 +1,7 @@
 """pair disph + fix disph/h against the brute-force reference (doc/theory.md,
 sections 2-6), and the exact conservation laws of the semi-discrete equations."""
 import os
+import re
 
 import numpy as np
 import pytest
@@ -96,6 +97,44 @@ def test_energy_exponent_matches_reference(exponent):
     assert np.allclose(st["pressure"], r["P"], rtol=1e-12)
     energy_rate = (st["v"] * st["f"]).sum() + st["desph"].sum()
     assert abs(energy_rate) <= 1e-10 * (np.abs(st["v"] * st["f"]).sum() + np.abs(st["desph"]).sum())
+
+
+def test_exponent_auto_chooses_k_from_the_energy_contrast(tmp_path):
+    """exponent auto C: k = ln C / ln R, R = max/min of (gamma-1) m u over the gas, so
+    that the weights x = ((gamma-1) m u)^k span the factor C: here a gas with u
+    from 1 to 1e6 and C = 100 runs as exponent 1/3 (the same forces and rates to
+    round-off), chosen once; a gas spanning less than C keeps k = 1."""
+    dim = 3
+    x, v, mass, esph = random_gas(dim, seed=17)
+    esph = esph.copy()
+    esph[::7] *= 1e6 / esph[::7].max() * esph.min()    # the hot ones: R = 1e6 exactly
+    ratio = esph.max() / esph.min()
+    assert ratio == pytest.approx(1e6, rel=1e-12)
+    k = float(np.log(100.0) / np.log(ratio))
+    runs = {}
+    for name, keyword in (("auto", "exponent auto 100"), ("given", f"exponent {k!r}")):
+        lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), pair=f"disph disph viscosity 1 3 {keyword}", nngb=40)
+        lmp.command(f"log {tmp_path}/log.{name}")
+        runs[name] = S.run0(lmp)
+        if name == "auto":
+            lmp.command("set atom 1 sph/e 1e9")     # a later run keeps the k of the first
+            lmp.command("run 0 post no")
+        lmp.close()
+    a, b = runs["auto"], runs["given"]
+    assert np.abs(a["f"] - b["f"]).max() <= 1e-12 * np.abs(b["f"]).max()
+    assert np.abs(a["desph"] - b["desph"]).max() <= 1e-12 * np.abs(b["desph"]).max()
+    chosen = re.findall(r"exponent auto 100: \(gamma-1\) m u of the gas spans a factor (\S+), energy "
+                        r"exponent k = (\S+)", (tmp_path / "log.auto").read_text())
+    assert len(chosen) == 1 and float(chosen[0][0]) == pytest.approx(1e6, rel=1e-3)
+    assert float(chosen[0][1]) == pytest.approx(k, rel=1e-5)
+    # a contrast below C: plain DISPH
+    x, v, mass, esph = random_gas(dim, seed=17)
+    out = {}
+    for keyword in ("exponent auto 100", ""):
+        lmp = S.build(x, v, mass, esph, dim, (1, 1, 1), pair=f"disph disph viscosity 1 3 {keyword}", nngb=40)
+        out[keyword] = S.run0(lmp)
+        lmp.close()
+    assert np.array_equal(out["exponent auto 100"]["f"], out[""]["f"])
 
 
 @pytest.mark.parametrize("dim", [2, 3])
