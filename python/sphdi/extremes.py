@@ -1122,6 +1122,23 @@ def clamp_summary(records):
             "neighbors.")
 
 
+KEPT_BEGIN = "<!-- begin: hand-written, kept by python -m sphdi extremes -->"
+KEPT_END = "<!-- end: hand-written -->"
+
+
+def _kept_sections(path):
+    """The hand-written block of the page (between KEPT_BEGIN and KEPT_END), kept
+    when the page is rewritten; [] when there is none."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        text = fh.read()
+    if KEPT_BEGIN not in text or KEPT_END not in text:
+        return []
+    block = text.split(KEPT_BEGIN, 1)[1].split(KEPT_END, 1)[0]
+    return [KEPT_BEGIN + block + KEPT_END, ""]
+
+
 def write_doc(records, figs, path, size, out):
     cfg = SIZES[size]
     rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
@@ -1134,6 +1151,7 @@ def write_doc(records, figs, path, size, out):
                               sedov2=cfg["sedov"][2], sedov3=cfg["sedov"][3], noh2=cfg["noh"][2],
                               noh3=cfg["noh"][3], blob2=cfg["blob"][2], blob3=cfg["blob"][3],
                               blob_box=BLOB_LONG_BOX), ""]
+    lines += _kept_sections(path)
     if figs:
         lines += ["## Figures", "", f"Written to `{out}/` (not in the repository):", ""]
         lines += [f"- {name}: `{rel}/{file}`" for name, file in figs.items()]
@@ -1195,10 +1213,13 @@ What the code does at the extremes (all of it visible in the table):
 Advice, from the measurements:
 
 - Strong shocks (pressure ratios above ~1e3, blast waves, accretion shocks): use
-  `pair_style disph disph exponent 0.1` (or SSPH).  Plain DISPH gives the cold
+  `pair_style disph disph exponent auto 100` (the energy exponent chosen from the
+  scene, k = 0.21 for the 3-D blast; see "Strong shocks and contacts: the options
+  measured" below), `exponent 0.1`, or SSPH.  Plain DISPH gives the cold
   particles in front of the shock volume elements that are decades too small
   (their smoothed pressure is that of the hot neighbors), which pushes the gas
-  ahead of the shock or drives u negative.
+  ahead of the shock or drives u negative; artificial conduction lets it survive
+  but not be accurate.
 - Free surfaces and vacuum: without `hmax` the limit of fix disph/h follows the
   smoothing lengths (the ghost cutoff grows during the run), so an expansion into
   vacuum runs with the default keywords.  With a fixed `hmax` it runs until its

@@ -107,9 +107,10 @@ def test_sedov_2d_shock_radius(out, scheme, extra):
 
 
 def test_sedov_3d_shock_radius(out):
-    """DISPH with the energy exponent (the remedy for strong shocks), 32000 particles
-    (SSPH gives the same radius to 0.4 %, see doc/stability.md)."""
-    rec = extremes.sedov_case(3, 32, "disph", "exponent 0.1", out)
+    """DISPH with the energy exponent chosen from the scene (exponent auto 100, the
+    strong-shock path of doc/stability.md: k = 0.21 here), 32000 particles (SSPH
+    gives the same radius to ~1 %, see doc/stability.md)."""
+    rec = extremes.sedov_case(3, 32, "disph", "exponent auto 100", out)
     print(rec)
     no_nan(rec)
     assert abs(rec["numbers"]["R_sim/R-1"]) < 0.05
@@ -301,3 +302,6 @@ def test_merge_into_the_page_without_records(tmp_path):
     assert len(re.findall(r"^\| long run \| (ssph|disph) \| 2-D glass", new, flags=re.M)) == 2
     assert "3-D glass" not in "".join(rows(new, "long run"))
     assert "This page is written by `python -m sphdi extremes --quick`" in new
+    # the hand-written section survives the rewrite
+    block = text.split(extremes.KEPT_BEGIN, 1)[1].split(extremes.KEPT_END, 1)[0]
+    assert block.strip() and extremes.KEPT_BEGIN + block + extremes.KEPT_END in new

@@ -1,0 +1,138 @@
+"""What the accuracy options of pair disph buy, measured on small cases.
+
+    python -m sphdi.options_study {sedov,contact,sod,kh} [--out out/options] [--n N]
+
+Each study runs its cases through the drivers of :mod:`sphdi.extremes` (3-D Sedov
+blast, equal-mass high-contrast contact) or :mod:`sphdi.validate` (3-D Sod tube, the
+sharp 4:1 Kelvin-Helmholtz test in 2-D) once per pair disph option set of
+:data:`OPTIONS`, and prints a markdown table of the numbers the docs quote
+(doc/stability.md, "Strong shocks and contacts: the options measured";
+doc/validation.md, "Artificial conduction").  Each run is a few seconds to ~2 min.
+"""
+import argparse
+import json
+import os
+
+# (formulation, pair disph keywords) of each study
+OPTIONS = {
+    "sedov": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
+              ("disph", "exponent 0.5"), ("disph", "exponent 0.3"), ("disph", "exponent 0.2"),
+              ("disph", "exponent 0.1"), ("disph", "exponent auto 100"),
+              ("disph", "exponent 0.3 conduction 1 price"), ("disph", "exponent auto 100 conduction 1 price"),
+              ("ssph", ""), ("ssph", "conduction 1 price")),
+    "contact": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
+                ("ssph", ""), ("ssph", "conduction 1 price")),
+    "sod": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+    "kh": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+}
+DEFAULT_N = {"sedov": 32, "contact": 48, "sod": 48, "kh": 32}
+
+
+def _label(scheme, extra):
+    return f"{scheme} {extra}".strip()
+
+
+def _g(value):
+    return "" if value is None else f"{value:.3g}"
+
+
+def sedov(n, out):
+    """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
+    from . import extremes
+    rows = []
+    for scheme, extra in OPTIONS["sedov"]:
+        rec = extremes.sedov_case(3, n, scheme, extra, out)
+        num = rec["numbers"]
+        rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
+                     _g(num.get("R_sim/R-1")), _g(num.get("L1(rho)")), _g(num.get("max internal rho/rho2")),
+                     _g(num.get("dE/E")), str(rec["steps"]), f"{rec['wall']:.0f}",
+                     rec["why"][:90] if rec["outcome"] == "failed" else ""])
+    head = ["option", "survives", "R/R_exact - 1", "L1(rho)", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
+    return head, rows
+
+
+def contact(n, out):
+    """The equal-mass square at density ratios 10 (n outside) and 100 (n/2)."""
+    from . import extremes
+    rows = []
+    for ratio, size in ((10, n), (100, n // 2)):
+        for scheme, extra in OPTIONS["contact"]:
+            rec = extremes.contact_case(size, ratio, "spacing", scheme, out, pair_extra=extra)
+            num = rec["numbers"]
+            rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")), _g(num.get("blip t=1")),
+                         _g(num.get("corner retention")), _g(num.get("v_rms/c_out")), f"{rec['wall']:.0f}"])
+    head = ["ratio", "option", "blip t=0", "blip t=1", "corner retention", "v_rms/c_out", "wall [s]"]
+    return head, rows
+
+
+def _validation_rows(study, out, run, row):
+    """One row per option of ``study``: ``run(scheme, {"extra_pair": keywords},
+    out_dir)`` gives the record of :mod:`sphdi.validate`, ``row(label, record)`` its cells."""
+    rows = []
+    for scheme, extra in OPTIONS[study]:
+        label = _label(scheme, extra)
+        rec = run(scheme, {"extra_pair": extra}, os.path.join(out, label.replace(" ", "_")))
+        rows.append([label] + row(rec))
+    return rows
+
+
+def sod(n, out):
+    """The 3-D Sod tube (gamma 1.4, glass, t = 0.2) at n_left = n."""
+    from . import validate
+
+    def run(scheme, options, where):
+        return validate.sod((n,), schemes=(scheme,), out=where, options=options, log=lambda *a: None,
+                            keep_snapshots=False)[0]
+
+    def row(rec):
+        return [_g(rec.get(k)) for k in ("l1_rho", "l1_p", "l1_vx", "blip", "energy_error")] + \
+            [f"{rec.get('wall', 0):.0f}"]
+
+    head = ["option", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "energy error", "wall [s]"]
+    return head, _validation_rows("sod", out, run, row)
+
+
+def kh(n, out):
+    """The sharp 4:1 Kelvin-Helmholtz test in 2-D (glass), to 2 tau_KH."""
+    from . import validate
+
+    def run(scheme, options, where):
+        return validate.kh({"2d": (n,)}, schemes=(scheme,), out=where, t_end_tau=2.0, every_tau=0.1,
+                           options=options, log=lambda *a: None)[0]
+
+    def row(rec):
+        rate = rec.get("growth_rate_measured")
+        return [_g(rec.get("M0")), _g(rec.get("growth_1tau")), _g(rec.get("growth_2tau")),
+                _g(rate / rec["growth_rate_linear"] if rate else None), _g(rec.get("energy_error")),
+                f"{rec.get('wall', 0):.0f}"]
+
+    head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
+            "wall [s]"]
+    return head, _validation_rows("kh", out, run, row)
+
+
+STUDIES = {"sedov": sedov, "contact": contact, "sod": sod, "kh": kh}
+
+
+def markdown(head, rows):
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m sphdi.options_study", description=__doc__.split("\n\n")[0])
+    parser.add_argument("study", choices=sorted(STUDIES))
+    parser.add_argument("--out", default="out/options")
+    parser.add_argument("--n", type=int, default=None, help="resolution (default: %s)" % DEFAULT_N)
+    args = parser.parse_args(argv)
+    n = args.n or DEFAULT_N[args.study]
+    out = os.path.join(args.out, f"{args.study}_n{n}")
+    head, rows = STUDIES[args.study](n, out)
+    text = markdown(head, rows)
+    print(text)
+    with open(os.path.join(out, "table.json"), "w") as fh:
+        json.dump(dict(head=head, rows=rows), fh)
+
+
+if __name__ == "__main__":
+    main()
