@@ -424,6 +424,7 @@ void PairDISPH::settings(int narg, char **arg)
         if (!(exponent_contrast > 1.0))
           error->all(FLERR, "Pair style disph: exponent auto CONTRAST must be > 1, got {}",
                      arg[iarg + 2]);
+        scheme_.exponent = 1.0;    // until the first run chooses it
         iarg += 3;
         continue;
       }
