@@ -89,3 +89,15 @@ def test_conduction_restarts(data_file):
     run(data_file, 1, script("disph", steps=10, pair_extra=extra) + "write_restart half.restart\n")
     restarted, _ = run(data_file, 1, script("disph", steps=10, restart="half.restart"))
     assert max_rel_diff(two_runs, restarted) < 1e-10
+
+
+def test_exponent_auto_restarts_with_the_chosen_k(data_file):
+    """exponent auto: the k chosen at the first run is written to the restart file
+    and used after read_restart (the energies have changed by then), so a restarted
+    run continues to round-off."""
+    extra = "exponent auto 2"    # u spans a factor ~4 in the gas: k ~ 0.5
+    two_runs, log = run(data_file, 1, script("disph", steps=10, extra_before_run="run 10", pair_extra=extra))
+    assert log.count("energy exponent k = ") == 1
+    run(data_file, 1, script("disph", steps=10, pair_extra=extra) + "write_restart half.restart\n")
+    restarted, _ = run(data_file, 1, script("disph", steps=10, restart="half.restart"))
+    assert max_rel_diff(two_runs, restarted) < 1e-10
