@@ -395,25 +395,26 @@ def plot_noh(entries, path):
 # ---------------------------------------------------------------------------
 
 
-def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None):
+def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None, pair_extra=""):
     """The blip: max |P/P0 - 1| at t = 0 on the unperturbed lattice; the dynamics
     (shape, velocities, time step) from the lattice jittered by ``jitter``
-    spacings, run to ``t_end``."""
+    spacings, run to ``t_end``; ``pair_extra``: more pair disph keywords."""
     from . import analysis, extreme_scenes
 
-    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{scheme}")
+    label = scheme_label(scheme, pair_extra)
+    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{label.replace(' ', '_')}")
     # SSPH with unequal masses needs a larger h at the interface than at the start
     still = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode)
-    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3")
+    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3", pair_extra=pair_extra)
     p0 = still.meta["pressure"]
     blip0 = float(np.max(np.abs(probe.snapshots[0]["c_st[3]"] / p0 - 1.0))) if probe.snapshots else float("nan")
     scene = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode, jitter=jitter, seed=1)
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3")
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3", pair_extra=pair_extra)
     param = f"ratio {ratio:g} ({'equal spacing, heavy' if mode == 'mass' else 'equal mass, dense'})"
     dt = case.thermo.get("dt", np.array([np.nan])) if case.thermo else np.array([np.nan])
     bad, why = _failed(case)
     if bad:
-        return record("contact", scheme, param, scene, case, "failed", why, {"blip t=0": blip0})
+        return record("contact", label, param, scene, case, "failed", why, {"blip t=0": blip0})
     s0, s1 = case.snapshots[0], case.snapshots[-1]
     v = np.column_stack([s1["vx"], s1["vy"]])
     m = analysis.square_metrics(s0["x"], s0["y"], s1["x"], s1["y"], s0["type"] == 1, s1["c_st[3]"], v,
@@ -433,9 +434,9 @@ def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=Non
         if m["corner_retention"] < 0.5:
             why.append(f"square rounds off (corner retention {m['corner_retention']:.2f})")
         outcome, why = "stable", "; ".join(why)
-    rec = record("contact", scheme, param, scene, case, outcome, why, numbers)
+    rec = record("contact", label, param, scene, case, outcome, why, numbers)
     if figures is not None:
-        figures.append(("contact", ratio, mode, scheme, s1, scene))
+        figures.append(("contact", ratio, mode, label, s1, scene))
     return rec
 
 
@@ -1121,6 +1122,23 @@ def clamp_summary(records):
             "neighbors.")
 
 
+KEPT_BEGIN = "<!-- begin: hand-written, kept by python -m sphdi extremes -->"
+KEPT_END = "<!-- end: hand-written -->"
+
+
+def _kept_sections(path):
+    """The hand-written block of the page (between KEPT_BEGIN and KEPT_END), kept
+    when the page is rewritten; [] when there is none."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        text = fh.read()
+    if KEPT_BEGIN not in text or KEPT_END not in text:
+        return []
+    block = text.split(KEPT_BEGIN, 1)[1].split(KEPT_END, 1)[0]
+    return [KEPT_BEGIN + block + KEPT_END, ""]
+
+
 def write_doc(records, figs, path, size, out):
     cfg = SIZES[size]
     rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
@@ -1133,6 +1151,7 @@ def write_doc(records, figs, path, size, out):
                               sedov2=cfg["sedov"][2], sedov3=cfg["sedov"][3], noh2=cfg["noh"][2],
                               noh3=cfg["noh"][3], blob2=cfg["blob"][2], blob3=cfg["blob"][3],
                               blob_box=BLOB_LONG_BOX), ""]
+    lines += _kept_sections(path)
     if figs:
         lines += ["## Figures", "", f"Written to `{out}/` (not in the repository):", ""]
         lines += [f"- {name}: `{rel}/{file}`" for name, file in figs.items()]
@@ -1194,10 +1213,13 @@ What the code does at the extremes (all of it visible in the table):
 Advice, from the measurements:
 
 - Strong shocks (pressure ratios above ~1e3, blast waves, accretion shocks): use
-  `pair_style disph disph exponent 0.1` (or SSPH).  Plain DISPH gives the cold
+  `pair_style disph disph exponent auto 100` (the energy exponent chosen from the
+  scene, k = 0.21 for the 3-D blast; see "Strong shocks and contacts: the options
+  measured" below), `exponent 0.1`, or SSPH.  Plain DISPH gives the cold
   particles in front of the shock volume elements that are decades too small
   (their smoothed pressure is that of the hot neighbors), which pushes the gas
-  ahead of the shock or drives u negative.
+  ahead of the shock or drives u negative; artificial conduction lets it survive
+  but not be accurate.
 - Free surfaces and vacuum: without `hmax` the limit of fix disph/h follows the
   smoothing lengths (the ghost cutoff grows during the run), so an expansion into
   vacuum runs with the default keywords.  With a fixed `hmax` it runs until its

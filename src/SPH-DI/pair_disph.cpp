@@ -8,6 +8,8 @@
    and the mirrored terms to j, so momentum and total energy are conserved to
    round-off for any choice of (x, xt). Velocities are atom->vest, the estimate of
    v at the time of the positions that fix sph provides.
+   The artificial conduction (keyword conduction, sphdi_conduction.h) adds to
+   m_i du_i/dt a rate whose negative goes to j: it moves thermal energy only.
 
    In a comoving run (fix disph/cosmo, template argument COSMO) positions and h are
    comoving, velocities peculiar and esph comoving: the viscosity sees the physical
@@ -73,7 +75,7 @@ const SPHDI::ComovingFactors PairDISPH::static_factors{};
 
 PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
-    energy_fixed(0), gamma(nullptr), cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
+    energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr), cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -124,11 +126,17 @@ void PairDISPH::particle_terms(int nall)
   const double *h = fix_h->h;
   // instantiated twice: for an all-gas run the test is compiled out
   const FixDISPHH::GasTest gas_of = fix_h->gas_test();
+  const bool conduct = conduction_.active();
+  if (conduct && static_cast<int>(cond_u.size()) < nall) {
+    cond_u.assign(nmax > nall ? nmax : nall, 0.0);
+    cond_p.assign(cond_u.size(), 0.0);
+  }
   auto loop = [&](auto gas) {
     const int dim = domain->dimension;
     for (int i = 0; i < nall; i++) {
       if (!gas(i)) {    // in no pair: no terms
         hinvw[i] = gnormw[i] = qw[i] = rhow[i] = 0.0;
+        if (conduct) cond_u[i] = cond_p[i] = 0.0;
         continue;
       }
       const double m = mass_of(i);
@@ -139,6 +147,10 @@ void PairDISPH::particle_terms(int nall)
       gnormw[i] = kernel_->sigma() * SPHDI::ipow(hinvw[i], dim + 1);
       qw[i] = (x / y[i]) * (p / y[i]);    // x P / y^2 without under/overflow of y^2
       rhow[i] = scheme_.mass_density(y[i], m, esph[i], g);
+      if (conduct) {
+        cond_u[i] = esph[i] / m;
+        cond_p[i] = p;
+      }
     }
   };
   if (!gas_of.mask) return loop([](int) { return true; });
@@ -163,6 +175,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const double *bswitch = fix_h->balsara;
   const double *cs = fix_h->sound_speed;
   const bool visc = viscosity_.active();
+  const bool conduct = conduction_.active();
   const bool use_switch = visc && viscosity_.balsara;
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
@@ -238,6 +251,14 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
         }
         dei_pair += heat;
         dej_pair += heat;
+      }
+      if (conduct) {
+        const double vsig_u = conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j],
+                                                       dvdr * rinv, units_);
+        const double rate = conduction_.pair_rate(mi, mass_of(j), cond_u[i], cond_u[j], rhow[i],
+                                                  rhow[j], vsig_u, -0.5 * (gi + gj));
+        dei_pair += rate;
+        dej_pair -= rate;
       }
 
       fxi += delx * fpair;
@@ -321,12 +342,13 @@ void PairDISPH::allocate()
 }
 
 /* pair_style disph disph|ssph [kernel K] [gradient tc92|exact] [viscosity A B]
-   [switch balsara|none] [exponent K] [energy integrate|fixed] */
+   [switch balsara|none] [exponent K|auto C] [energy integrate|fixed]
+   [conduction ALPHA_U price|velocity] */
 namespace {
 bool is_settings_keyword(const std::string &word)
 {
   return word == "kernel" || word == "gradient" || word == "viscosity" || word == "exponent" ||
-      word == "switch" || word == "energy";
+      word == "switch" || word == "energy" || word == "conduction";
 }
 }    // namespace
 
@@ -351,7 +373,10 @@ void PairDISPH::settings(int narg, char **arg)
   viscosity_ = SPHDI::Viscosity();
   viscosity_.balsara = false;
   scheme_.exponent = 1.0;
+  exponent_contrast = 0.0;
+  exponent_resolved = false;
   energy_fixed = 0;
+  conduction_ = SPHDI::Conduction();
 
   auto need = [&](int n, const char *kw) {
     if (iarg + n >= narg)
@@ -391,11 +416,22 @@ void PairDISPH::settings(int narg, char **arg)
       iarg += 3;
     } else if (kw == "exponent") {
       need(1, "exponent");
-      scheme_.exponent = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      if (!(scheme_.exponent > 0.0 && scheme_.exponent <= 1.0))
-        error->all(FLERR, "Pair style disph: exponent must be in (0,1], got {}", arg[iarg + 1]);
       if (scheme_.formulation != Formulation::DISPH)
         error->all(FLERR, "Pair style disph: keyword exponent applies to formulation disph only");
+      if (strcmp(arg[iarg + 1], "auto") == 0) {
+        need(2, "exponent auto");
+        exponent_contrast = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+        if (!(exponent_contrast > 1.0))
+          error->all(FLERR, "Pair style disph: exponent auto CONTRAST must be > 1, got {}",
+                     arg[iarg + 2]);
+        scheme_.exponent = 1.0;    // until the first run chooses it
+        iarg += 3;
+        continue;
+      }
+      scheme_.exponent = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      exponent_contrast = 0.0;
+      if (!(scheme_.exponent > 0.0 && scheme_.exponent <= 1.0))
+        error->all(FLERR, "Pair style disph: exponent must be in (0,1], got {}", arg[iarg + 1]);
       iarg += 2;
     } else if (kw == "switch") {
       need(1, "switch");
@@ -417,6 +453,20 @@ void PairDISPH::settings(int narg, char **arg)
       else
         error->all(FLERR, "Pair style disph: unknown energy '{}' (expected integrate or fixed)", e);
       iarg += 2;
+    } else if (kw == "conduction") {
+      need(2, "conduction");
+      conduction_.alpha = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      if (!(conduction_.alpha >= 0.0))
+        error->all(FLERR, "Pair style disph: conduction ALPHA_U must be >= 0, got {}",
+                   arg[iarg + 1]);
+      try {
+        conduction_.signal = SPHDI::Conduction::parse(arg[iarg + 2]);
+      } catch (std::invalid_argument &) {
+        error->all(FLERR,
+                   "Pair style disph: unknown conduction signal '{}' (expected price or velocity)",
+                   arg[iarg + 2]);
+      }
+      iarg += 3;
     } else {
       error->all(FLERR, "Pair style disph: unknown keyword '{}'", kw);
     }
@@ -510,11 +560,48 @@ void PairDISPH::init_style()
     int dim = -1;
     comoving_ = static_cast<const SPHDI::ComovingFactors *>(fix->extract("comoving_factors", dim));
   }
+  // the a-factors of the conduction term (comoving u, P and rho, peculiar velocities)
+  // are not derived: refuse rather than run it with the wrong factors
+  if (comoving_ && conduction_.active())
+    error->all(FLERR,
+               "Pair style disph: keyword conduction is not available in a comoving run (fix "
+               "disph/cosmo); use conduction 0, or run without fix disph/cosmo");
+  if (exponent_contrast > 0.0 && !exponent_resolved) resolve_exponent();
   kernel_ = std::make_unique<Kernel>(kernel_type, domain->dimension, gradient_tc92 != 0);
   // the neighbor pairs come from fix disph/h (supports vary per particle); the
   // cutoff returned by init_one only sets the ghost-atom range
   fix_h->start_run_limit();
   cut_global = fix_h->neighbor_cutoff();
+}
+
+/* exponent auto C: at the first run, k = min(1, ln C / ln R) with R the ratio of the
+   largest to the smallest (gamma-1) m u of the gas, so that the volume weights
+   x = ((gamma-1) m u)^k span at most the factor C; kept for the later runs (a
+   scheme that changed between runs would change the volume elements of the same
+   particles) and written to restart files as the number. */
+void PairDISPH::resolve_exponent()
+{
+  double lo = INFINITY, hi = 0.0;
+  const int *type = atom->type;
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!is_gas_type(type[i])) continue;
+    const double e = (gamma[type[i]] - 1.0) * atom->esph[i];
+    lo = e < lo ? e : lo;
+    hi = e > hi ? e : hi;
+  }
+  double range[2] = {-lo, hi};
+  MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MAX, world);
+  lo = -range[0];
+  hi = range[1];
+  // no gas yet, or an energy <= 0 (fix disph/h stops the run on it): decide later
+  if (!(lo > 0.0) || !std::isfinite(hi)) return;
+  scheme_.exponent = SPHDI::Scheme::exponent_for_contrast(hi / lo, exponent_contrast);
+  exponent_resolved = true;
+  if (comm->me == 0)
+    utils::logmesg(lmp,
+                   "Pair style disph: exponent auto {}: (gamma-1) m u of the gas spans a factor "
+                   "{:.4g}, energy exponent k = {:.6g}\n",
+                   exponent_contrast, hi / lo, scheme_.exponent);
 }
 
 /* At the start of a run: every gas atom (of fix disph/h's group) must be in a fix that integrates esph from
@@ -587,21 +674,29 @@ void PairDISPH::write_restart_settings(FILE *fp)
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
   fwrite(&scheme_.exponent, sizeof(double), 1, fp);
+  const int signal = static_cast<int>(conduction_.signal);
+  fwrite(&conduction_.alpha, sizeof(double), 1, fp);
+  fwrite(&signal, sizeof(int), 1, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
-  int flags[5];
+  int flags[5], signal = 0;
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.beta, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &conduction_.alpha, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &signal, sizeof(int), 1, fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&viscosity_.beta, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&scheme_.exponent, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&conduction_.alpha, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&signal, 1, MPI_INT, 0, world);
+  conduction_.signal = static_cast<SPHDI::ConductionSignal>(signal);
   scheme_.formulation = static_cast<Formulation>(flags[0]);
   kernel_type = static_cast<KernelType>(flags[1]);
   gradient_tc92 = flags[2];
@@ -636,5 +731,6 @@ void *PairDISPH::extract(const char *name, int &dim)
 
 double PairDISPH::memory_usage()
 {
-  return Pair::memory_usage() + 4.0 * nmax * sizeof(double);
+  return Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
+      (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
 }
