@@ -74,6 +74,9 @@ void ComputeDISPHAtom::state_of(int i, double *row) const
   row[10] = fix_h->grad_h_factor[i];
   row[11] = fix_h->neighbors[i];
   row[12] = fix_h->signal_velocity[i];
+  // the alpha_i of a time-dependent switch, else the constant alpha of the pair
+  const SPHDI::Viscosity &visc = pair->viscosity();
+  row[13] = visc.time_dependent() ? fix_h->alpha[i] : visc.alpha;
 }
 
 void ComputeDISPHAtom::compute_peratom()

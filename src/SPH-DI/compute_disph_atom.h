@@ -25,11 +25,11 @@ class ComputeDISPHAtom : public Compute {
   void compute_peratom() override;
   double memory_usage() override;
 
-  static constexpr int NQUANTITIES = 13;
+  static constexpr int NQUANTITIES = 14;
   // the keywords, in the column order of the keyword-less form
   static constexpr const char *KEYWORDS[NQUANTITIES] = {
       "h", "n", "P", "rho", "u", "dudt", "c", "divv", "curlv", "balsara", "gradh", "neighbors",
-      "vsig"};
+      "vsig", "alpha"};
 
  private:
   std::vector<int> selected;    // index into KEYWORDS of each output column

@@ -56,7 +56,7 @@ const StepArray STEP_ARRAYS[] = {
 }    // namespace
 
 FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr),
+    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr), divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr),
     yt(nullptr), number_density(nullptr), divv(nullptr), curlv(nullptr),
     signal_velocity(nullptr), neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr),
     sound_speed(nullptr), list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0),
@@ -121,8 +121,8 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   create_attribute = 1;
   force_reneighbor = 1;    // a reneighbor is asked for when the ghost cutoff must grow
   next_reneighbor = -1;
-  maxexchange = 4 + SAVED_FLAG;
-  comm_forward = 4;
+  maxexchange = NEXCHANGE + SAVED_FLAG;
+  comm_forward = 5;
   vector_flag = 1;
   size_vector = 12;
   extvector = 0;
@@ -141,6 +141,8 @@ FixDISPHH::~FixDISPHH()
   memory->destroy(h);
   memory->destroy(dlnh_dt);
   memory->destroy(dlnh_dt2);
+  memory->destroy(alpha);
+  memory->destroy(divv_prev);
   memory->destroy(saved);
   for (const auto &a : STEP_ARRAYS) memory->destroy(this->*a.member);
 }
@@ -744,8 +746,11 @@ double FixDISPHH::particle_sums(int i, double hh, double &dmeasure)
    d yt_i/dt at fixed h (with the kernel's own derivative; only with predict) */
 template <SPHDI::KernelType T, bool TC92> double FixDISPHH::velocity_terms(int i)
 {
-  const bool need_switch = pair->viscosity().active() && pair->viscosity().balsara;
-  const bool need_vsig = want_signal_velocity != 0;
+  const SPHDI::Viscosity &visc = pair->viscosity();
+  const bool need_balsara = visc.active() && visc.balsara;
+  // div v and curl v for the Balsara factor and the time-dependent alpha
+  const bool need_switch = need_balsara || visc.time_dependent();
+  const bool need_vsig = want_signal_velocity != 0 || visc.evolution == SPHDI::AlphaEvolution::CD10;
   const double beta = pair->viscosity().beta;
   double **x = atom->x;
   double **vest = atom->vest;
@@ -781,7 +786,7 @@ template <SPHDI::KernelType T, bool TC92> double FixDISPHH::velocity_terms(int i
   }
   divv[i] = -div / yt[i];
   curlv[i] = std::sqrt(cx * cx + cy * cy + cz * cz) / yt[i];
-  balsara[i] = need_switch ? SPHDI::balsara_switch(divv[i], curlv[i], ci, hh) : 1.0;
+  balsara[i] = need_balsara ? SPHDI::balsara_switch(divv[i], curlv[i], ci, hh) : 1.0;
   signal_velocity[i] = need_vsig ? vsig : 0.0;
   return gnorm * dyt;
 }
@@ -796,6 +801,35 @@ void FixDISPHH::clear_non_gas(int nlocal)
     divv[i] = curlv[i] = signal_velocity[i] = neighbors[i] = 0.0;
     balsara[i] = 1.0;
   }
+}
+
+/* the per-particle alpha of a time-dependent viscosity switch (the update rule is
+   SPHDI::Viscosity::advance), once per force evaluation after the solves, at the
+   end-of-step div v, curl v and signal velocity: a setup or a minimisation only
+   gives unset alpha their initial value and keeps the div v the next step's
+   d(div v)/dt starts from (a run that continues the saved state recomputes the
+   div v of its last step, so it continues the switch unchanged) */
+void FixDISPHH::advance_alpha(int nlocal)
+{
+  const SPHDI::Viscosity &visc = pair->viscosity();
+  const GasTest gas = gas_test();
+  const double dt = update->dt;
+  for (int i = 0; i < nlocal; i++) {
+    if (!gas(i)) continue;
+    if (alpha[i] == ALPHA_UNSET) alpha[i] = visc.initial_alpha();
+    if (!solve_in_setup) {
+      const double ddivv_dt = (divv[i] - divv_prev[i]) / dt;
+      alpha[i] = visc.advance(alpha[i], divv[i], curlv[i], ddivv_dt, sound_speed[i],
+                              signal_velocity[i], h[i], dt);
+    }
+    divv_prev[i] = divv[i];
+  }
+}
+
+int FixDISPHH::sums_per_atom() const
+{
+  const SPHDI::Viscosity &visc = pair->viscosity();
+  return 3 + (visc.active() && visc.balsara ? 1 : 0) + (visc.time_dependent() ? 1 : 0);
 }
 
 /* the starting point of this step's solve: h moved along the flow with the rate
@@ -820,7 +854,7 @@ void FixDISPHH::compute_sums(int setup)
   const GasTest gas = gas_test();
   check_particle_state();
   velocity_needed = predict || want_signal_velocity ||
-      (pair->viscosity().active() && pair->viscosity().balsara);
+      (pair->viscosity().active() && pair->viscosity().balsara) || pair->viscosity().time_dependent();
   // the setup of a run starts from the h it is given (a run that continues the
   // saved state then repeats its last solve), a minimisation moves no particle
   // along v
@@ -896,7 +930,6 @@ void FixDISPHH::compute_sums(int setup)
   if (limit_can_grow() && hmax_now * std::sqrt(hgrow) > hcap)
     next_reneighbor = update->ntimestep + 1;
 
-  const bool need_switch = pair->viscosity().active() && pair->viscosity().balsara;
   const bigint capped = sum_of[CAPPED], nonconverged = sum_of[NONCONVERGED];
   clamped_now = capped;
   if (capped > 0) {
@@ -931,8 +964,9 @@ void FixDISPHH::compute_sums(int setup)
   if (cflcheck > 0.0) check_time_step(-max_of[MINUS_COURANT]);
   check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
+  if (pair->viscosity().time_dependent()) advance_alpha(nlocal);
   comm_mode = COMM_SUMS;
-  comm->forward_comm(this, need_switch ? 4 : 3);
+  comm->forward_comm(this, sums_per_atom());
   for (int i = 0; i < nlocal; i++) saved[i][SAVED_EFORCE] = atom->esph[i];
 }
 
@@ -1091,15 +1125,19 @@ void FixDISPHH::grow_arrays(int nmax)
   memory->grow(h, nmax, "disph/h:h");
   memory->grow(dlnh_dt, nmax, "disph/h:dlnh_dt");
   memory->grow(dlnh_dt2, nmax, "disph/h:dlnh_dt2");
+  memory->grow(alpha, nmax, "disph/h:alpha");
+  memory->grow(divv_prev, nmax, "disph/h:divv_prev");
   memory->grow(saved, nmax, NSAVED, "disph/h:saved");
 }
 
-// atoms created during a run start without h (solved from the limit downwards)
-// and without a saved state
+// atoms created during a run start without h (solved from the limit downwards),
+// without a saved state and without alpha (the switch's initial value at the next solve)
 void FixDISPHH::set_arrays(int i)
 {
   h[i] = 0.0;
   dlnh_dt[i] = dlnh_dt2[i] = 0.0;
+  alpha[i] = ALPHA_UNSET;
+  divv_prev[i] = 0.0;
   saved[i][SAVED_FLAG] = 0.0;
 }
 
@@ -1108,19 +1146,24 @@ void FixDISPHH::copy_arrays(int i, int j, int)
   h[j] = h[i];
   dlnh_dt[j] = dlnh_dt[i];
   dlnh_dt2[j] = dlnh_dt2[i];
+  alpha[j] = alpha[i];
+  divv_prev[j] = divv_prev[i];
   for (int k = 0; k < NSAVED; k++) saved[j][k] = saved[i][k];
 }
 
-// h, its rate, the flag of a saved state and the state where there is one
+// h, its rate, alpha and the last div v of the switch, the flag of a saved state
+// and the state where there is one
 int FixDISPHH::pack_exchange(int i, double *buf)
 {
   buf[0] = h[i];
   buf[1] = dlnh_dt[i];
   buf[2] = dlnh_dt2[i];
-  buf[3] = saved[i][SAVED_FLAG];
-  if (buf[3] != 1.0) return 4;
-  for (int k = 0; k < SAVED_FLAG; k++) buf[4 + k] = saved[i][k];
-  return 4 + SAVED_FLAG;
+  buf[3] = alpha[i];
+  buf[4] = divv_prev[i];
+  buf[5] = saved[i][SAVED_FLAG];
+  if (buf[5] != 1.0) return NEXCHANGE;
+  for (int k = 0; k < SAVED_FLAG; k++) buf[NEXCHANGE + k] = saved[i][k];
+  return NEXCHANGE + SAVED_FLAG;
 }
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
@@ -1128,21 +1171,25 @@ int FixDISPHH::unpack_exchange(int nlocal, double *buf)
   h[nlocal] = buf[0];
   dlnh_dt[nlocal] = buf[1];
   dlnh_dt2[nlocal] = buf[2];
-  saved[nlocal][SAVED_FLAG] = buf[3];
-  if (buf[3] != 1.0) return 4;
-  for (int k = 0; k < SAVED_FLAG; k++) saved[nlocal][k] = buf[4 + k];
-  return 4 + SAVED_FLAG;
+  alpha[nlocal] = buf[3];
+  divv_prev[nlocal] = buf[4];
+  saved[nlocal][SAVED_FLAG] = buf[5];
+  if (buf[5] != 1.0) return NEXCHANGE;
+  for (int k = 0; k < SAVED_FLAG; k++) saved[nlocal][k] = buf[NEXCHANGE + k];
+  return NEXCHANGE + SAVED_FLAG;
 }
 
+// h, the saved state, alpha (the setup recomputes the div v the switch keeps)
 int FixDISPHH::pack_restart(int i, double *buf)
 {
-  buf[0] = 2 + NSAVED;
+  buf[0] = NRESTART;
   buf[1] = h[i];
   for (int k = 0; k < NSAVED; k++) buf[2 + k] = saved[i][k];
-  return 2 + NSAVED;
+  buf[2 + NSAVED] = alpha[i];
+  return NRESTART;
 }
 
-// restart files of earlier versions hold h only
+// restart files of earlier versions hold h only, or h and the saved state
 void FixDISPHH::unpack_restart(int nlocal, int nth)
 {
   double **extra = atom->extra;
@@ -1152,18 +1199,20 @@ void FixDISPHH::unpack_restart(int nlocal, int nth)
   h[nlocal] = extra[nlocal][m + 1];
   dlnh_dt[nlocal] = dlnh_dt2[nlocal] = 0.0;    // the setup computes them (or takes the saved one)
   saved[nlocal][SAVED_FLAG] = 0.0;
-  if (count == 2 + NSAVED)
+  if (count >= 2 + NSAVED)
     for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
+  alpha[nlocal] = count == NRESTART ? extra[nlocal][m + 2 + NSAVED] : ALPHA_UNSET;
+  divv_prev[nlocal] = 0.0;
 }
 
 int FixDISPHH::size_restart(int)
 {
-  return 2 + NSAVED;
+  return NRESTART;
 }
 
 int FixDISPHH::maxsize_restart()
 {
-  return 2 + NSAVED;
+  return NRESTART;
 }
 
 int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
@@ -1190,6 +1239,7 @@ int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
       return m;
     }
     const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
+    const bool with_alpha = pair->viscosity().time_dependent();
     for (int k = 0; k < n; k++) {
       const int j = list_[k];
       if (!gas(j)) continue;
@@ -1197,6 +1247,7 @@ int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
       buf[m++] = y[j];
       buf[m++] = grad_h_factor[j];
       if (with_switch) buf[m++] = balsara[j];
+      if (with_alpha) buf[m++] = alpha[j];
     }
     return m;
   };
@@ -1227,12 +1278,14 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
       return;
     }
     const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
+    const bool with_alpha = pair->viscosity().time_dependent();
     for (int i = first; i < last; i++) {
       if (!gas(i)) continue;
       h[i] = buf[m++];
       y[i] = buf[m++];
       grad_h_factor[i] = buf[m++];
       if (with_switch) balsara[i] = buf[m++];
+      if (with_alpha) alpha[i] = buf[m++];
     }
   };
   if (all_gas) return loops([](int) { return true; });
@@ -1241,6 +1294,6 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
 
 double FixDISPHH::memory_usage()
 {
-  return static_cast<double>(atom->nmax) * (2 + NSAVED) * sizeof(double) +
+  return static_cast<double>(atom->nmax) * (4 + NSAVED) * sizeof(double) +
       static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
 }

@@ -70,6 +70,12 @@ class FixDISPHH : public Fix {
                                // setup of every run)
   double *dlnh_dt2;            // its rate of change between the last two solves (as
                                // dlnh_dt; a continued run takes it from the saved state)
+  double *alpha;               // alpha_i of a time-dependent viscosity switch
+                               // (persistent, migrates, restart; ALPHA_UNSET until
+                               // the first solve; also on ghosts)
+  double *divv_prev;           // div v of the last solve (persistent, migrates;
+                               // recomputed by the setup of every run)
+  static constexpr double ALPHA_UNSET = -1.0;
   double *y;                   // y_i = sum_j x_j W_ij(h_i): rho (ssph) or P (disph)
   double *grad_h_factor;       // A_i
   double *balsara;             // Balsara switch B_i (only with switch balsara)
@@ -91,6 +97,8 @@ class FixDISPHH : public Fix {
   // force evaluation, dlnh_dt2 (the setup recomputes dlnh_dt) and a flag
   enum { SAVED_X = 0, SAVED_V = 3, SAVED_E = 6, SAVED_VEST = 7, SAVED_EFORCE = 10,
          SAVED_DLNH_DT2 = 11, SAVED_FLAG = 12, NSAVED = 13 };
+  // values per atom in an exchange (before the saved state) and in a restart file
+  enum { NEXCHANGE = 6, NRESTART = 3 + NSAVED };
   double **saved;
   // during the setup of such a run esph holds the half-step value: the end-of-step one
   bool setup_continues() const { return continuing; }
@@ -194,6 +202,10 @@ class FixDISPHH : public Fix {
   bool solve_in_setup = false;    // the solve of a setup or a minimisation: no prediction
   double particle_sums(int i, double hh, double &dmeasure);
   template <SPHDI::KernelType T, bool TC92> double velocity_terms(int i);
+  void advance_alpha(int nlocal);
+  // values per gas atom sent to the ghosts after the solve: h, y, A (the Balsara
+  // factor, alpha)
+  int sums_per_atom() const;
   bool velocity_needed = false;
   void check_particle_state();
   void grow_step_arrays();

@@ -161,9 +161,9 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const double *h = fix_h->h;
   const double *gradh = fix_h->grad_h_factor;
   const double *bswitch = fix_h->balsara;
+  const double *alpha = fix_h->alpha;    // alpha_i of a time-dependent switch
   const double *cs = fix_h->sound_speed;
   const bool visc = viscosity_.active();
-  const bool use_switch = visc && viscosity_.balsara;
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
   const double pi_scale = units_.specific_energy(1.0);
@@ -217,8 +217,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       if constexpr (COSMO) dvdr_visc += cf.hubble_flow * rsq;
 
       if (visc && dvdr_visc < 0.0) {
-        const double alpha_ij =
-            use_switch ? 0.5 * viscosity_.alpha * (bswitch[i] + bswitch[j]) : viscosity_.alpha;
+        const double alpha_ij = viscosity_.pair_alpha(alpha[i], alpha[j], bswitch[i], bswitch[j]);
         const double mj = mass_of(j);
         double ci = cs[i], cj = cs[j];
         if constexpr (COSMO) {
@@ -321,7 +320,7 @@ void PairDISPH::allocate()
 }
 
 /* pair_style disph disph|ssph [kernel K] [gradient tc92|exact] [viscosity A B]
-   [switch balsara|none] [exponent K] [energy integrate|fixed] */
+   [switch balsara|none|mm97 ...|cd10 ...] [exponent K] [energy integrate|fixed] */
 namespace {
 bool is_settings_keyword(const std::string &word)
 {
@@ -399,14 +398,7 @@ void PairDISPH::settings(int narg, char **arg)
       iarg += 2;
     } else if (kw == "switch") {
       need(1, "switch");
-      const std::string s = arg[iarg + 1];
-      if (s == "balsara")
-        viscosity_.balsara = true;
-      else if (s == "none")
-        viscosity_.balsara = false;
-      else
-        error->all(FLERR, "Pair style disph: unknown switch '{}' (expected balsara or none)", s);
-      iarg += 2;
+      iarg = parse_switch(narg, arg, iarg + 1);
     } else if (kw == "energy") {
       need(1, "energy");
       const std::string e = arg[iarg + 1];
@@ -428,6 +420,59 @@ void PairDISPH::settings(int narg, char **arg)
                  Kernel::name(kernel_type));
     gradient_tc92 = 0;
   }
+}
+
+/* switch balsara | none | mm97 [alpha_min A] [alpha_max A] [decay C] [balsara yes|no]
+   | cd10 [alpha_min A] [alpha_max A] [decay L], from arg[iarg]; returns the index
+   after the last word read */
+int PairDISPH::parse_switch(int narg, char **arg, int iarg)
+{
+  using SPHDI::AlphaEvolution;
+  const std::string s = arg[iarg++];
+  viscosity_.set_evolution(AlphaEvolution::NONE);
+  viscosity_.balsara = false;
+  if (s == "balsara")
+    viscosity_.balsara = true;
+  else if (s == "mm97")
+    viscosity_.set_evolution(AlphaEvolution::MM97);
+  else if (s == "cd10")
+    viscosity_.set_evolution(AlphaEvolution::CD10);
+  else if (s != "none")
+    error->all(FLERR,
+               "Pair style disph: unknown switch '{}' (expected balsara, none, mm97 or cd10)", s);
+  if (viscosity_.evolution == AlphaEvolution::NONE) return iarg;
+  while (iarg < narg) {
+    const std::string kw = arg[iarg];
+    if (kw != "alpha_min" && kw != "alpha_max" && kw != "decay" && kw != "balsara") break;
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Pair style disph: switch {} keyword '{}' needs a value", s, kw);
+    const char *val = arg[iarg + 1];
+    if (kw == "balsara") {
+      if (viscosity_.evolution != AlphaEvolution::MM97)
+        error->all(FLERR, "Pair style disph: switch {} has no keyword 'balsara' (mm97 only)", s);
+      viscosity_.balsara = utils::logical(FLERR, val, false, lmp) == 1;
+    } else {
+      const double value = utils::numeric(FLERR, val, false, lmp);
+      if (kw == "alpha_min") {
+        if (!(value >= 0.0))
+          error->all(FLERR, "Pair style disph: switch {} alpha_min must be >= 0, got {}", s, val);
+        viscosity_.alpha_min = value;
+      } else if (kw == "alpha_max") {
+        if (!(value > 0.0))
+          error->all(FLERR, "Pair style disph: switch {} alpha_max must be > 0, got {}", s, val);
+        viscosity_.alpha_max = value;
+      } else {
+        if (!(value > 0.0))
+          error->all(FLERR, "Pair style disph: switch {} decay must be > 0, got {}", s, val);
+        viscosity_.decay = value;
+      }
+    }
+    iarg += 2;
+  }
+  if (viscosity_.alpha_min > viscosity_.alpha_max)
+    error->all(FLERR, "Pair style disph: switch {} alpha_min {} is larger than alpha_max {}", s,
+               viscosity_.alpha_min, viscosity_.alpha_max);
+  return iarg;
 }
 
 void PairDISPH::set_gamma(int ilo, int ihi, double value)
@@ -497,6 +542,10 @@ void PairDISPH::init_style()
                "lengths), found {}",
                fixes.size());
   fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
+  if (viscosity_.time_dependent() && !modify->get_fix_by_style("^disph/cosmo$").empty())
+    error->all(FLERR, "Pair style disph: switch {} is not available with fix disph/cosmo (its "
+                      "div v would miss the Hubble flow)",
+               viscosity_.evolution == SPHDI::AlphaEvolution::MM97 ? "mm97" : "cd10");
   units_ = SPHDI::Units{force->mvv2e, force->ftm2v};
   if (!units_.consistent())
     error->all(FLERR,
@@ -587,21 +636,34 @@ void PairDISPH::write_restart_settings(FILE *fp)
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
   fwrite(&scheme_.exponent, sizeof(double), 1, fp);
+  const int evolution = static_cast<int>(viscosity_.evolution);
+  fwrite(&evolution, sizeof(int), 1, fp);
+  const double params[3] = {viscosity_.alpha_min, viscosity_.alpha_max, viscosity_.decay};
+  fwrite(params, sizeof(double), 3, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
-  int flags[5];
+  int flags[5], evolution = 0;
+  double params[3] = {0.0, 0.0, 0.0};
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.beta, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
+    utils::sfread(FLERR, &evolution, sizeof(int), 1, fp, nullptr, error);
+    utils::sfread(FLERR, params, sizeof(double), 3, fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&viscosity_.beta, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&scheme_.exponent, 1, MPI_DOUBLE, 0, world);
+  MPI_Bcast(&evolution, 1, MPI_INT, 0, world);
+  MPI_Bcast(params, 3, MPI_DOUBLE, 0, world);
+  viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(evolution);
+  viscosity_.alpha_min = params[0];
+  viscosity_.alpha_max = params[1];
+  viscosity_.decay = params[2];
   scheme_.formulation = static_cast<Formulation>(flags[0]);
   kernel_type = static_cast<KernelType>(flags[1]);
   gradient_tc92 = flags[2];

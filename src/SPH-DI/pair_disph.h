@@ -82,6 +82,7 @@ class PairDISPH : public Pair {
   void allocate();
   void set_gamma(int ilo, int ihi, double value);
   double read_gamma_file(const char *file);
+  int parse_switch(int narg, char **arg, int iarg);
   void particle_terms(int nall);
   void check_time_integration();
   template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint pair_loop();
