@@ -395,20 +395,20 @@ def plot_noh(entries, path):
 # ---------------------------------------------------------------------------
 
 
-def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None):
+def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None, pair_extra=""):
     """The blip: max |P/P0 - 1| at t = 0 on the unperturbed lattice; the dynamics
     (shape, velocities, time step) from the lattice jittered by ``jitter``
-    spacings, run to ``t_end``."""
+    spacings, run to ``t_end``; ``pair_extra``: keywords appended to pair_style."""
     from . import analysis, extreme_scenes
 
-    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{scheme}")
+    workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{scheme_label(scheme, pair_extra).replace(' ', '_')}")
     # SSPH with unequal masses needs a larger h at the interface than at the start
     still = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode)
-    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3")
+    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3", pair_extra=pair_extra)
     p0 = still.meta["pressure"]
     blip0 = float(np.max(np.abs(probe.snapshots[0]["c_st[3]"] / p0 - 1.0))) if probe.snapshots else float("nan")
     scene = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode, jitter=jitter, seed=1)
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3")
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3", pair_extra=pair_extra)
     param = f"ratio {ratio:g} ({'equal spacing, heavy' if mode == 'mass' else 'equal mass, dense'})"
     dt = case.thermo.get("dt", np.array([np.nan])) if case.thermo else np.array([np.nan])
     bad, why = _failed(case)

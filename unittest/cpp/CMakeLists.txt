@@ -48,3 +48,9 @@ add_executable(test_cosmology test_cosmology.cpp ${PROJECT_SOURCE_DIR}/src/SPH-D
 target_include_directories(test_cosmology PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_cosmology PRIVATE GTest::gtest_main)
 add_test(NAME cosmology COMMAND test_cosmology)
+
+# the artificial viscosity and its time-dependent switches: header-only, no LAMMPS
+add_executable(test_viscosity test_viscosity.cpp)
+target_include_directories(test_viscosity PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+target_link_libraries(test_viscosity PRIVATE GTest::gtest_main)
+add_test(NAME viscosity COMMAND test_viscosity)
