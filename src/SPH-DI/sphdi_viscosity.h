@@ -72,12 +72,14 @@ inline double cd10_limiter(double divv, double curlv)
    and their signal velocity v = max_j [cbar_ij - min(0, w_ij)], which is half the
    package's v_sig,i = max(2 c_i, max_j [c_i + c_j - beta min(0, w_ij)]) for
    beta = 2; the package's is used, halved:
-     A = xi max(-d(div v)/dt, 0),
-     alpha_loc = alpha_max (2h)^2 A / ((v_sig/2)^2 + (2h)^2 A) */
-inline double cd10_local_alpha(double ddivv_dt, double xi, double h, double vsig,
+     A = xi max(-d(div v)/dt, 0) where div v < 0 (else 0),
+     alpha_loc = alpha_max (2h)^2 A / ((v_sig/2)^2 + (2h)^2 A).
+   The source acts only where the flow converges: a decelerating expansion (a
+   rarefaction, d(div v)/dt < 0 at div v > 0) would otherwise switch it on. */
+inline double cd10_local_alpha(double divv, double ddivv_dt, double xi, double h, double vsig,
                                double alpha_max)
 {
-  const double a = ddivv_dt < 0.0 ? -xi * ddivv_dt : 0.0;
+  const double a = divv < 0.0 && ddivv_dt < 0.0 ? -xi * ddivv_dt : 0.0;
   const double support = 2.0 * h;
   const double q = support * support * a;
   const double v = 0.5 * vsig;
@@ -134,7 +136,8 @@ struct Viscosity {
   {
     if (evolution == AlphaEvolution::MM97)
       return mm97_alpha(alpha_i, divv, c, h, dt, alpha_min, alpha_max, decay);
-    const double loc = cd10_local_alpha(ddivv_dt, cd10_limiter(divv, curlv), h, vsig, alpha_max);
+    const double loc =
+        cd10_local_alpha(divv, ddivv_dt, cd10_limiter(divv, curlv), h, vsig, alpha_max);
     return cd10_alpha(alpha_i, loc, h, vsig, dt, alpha_min, decay);
   }
 

@@ -76,15 +76,17 @@ TEST(CD10, Limiter)
 
 TEST(CD10, LocalAlpha)
 {
-  // no source where div v grows (expansion starts, compression ends)
-  EXPECT_DOUBLE_EQ(SPHDI::cd10_local_alpha(+5.0, 1.0, 0.1, 2.0, 2.0), 0.0);
+  // no source where div v grows (expansion starts, compression ends), nor in an
+  // expansion that slows down
+  EXPECT_DOUBLE_EQ(SPHDI::cd10_local_alpha(-1.0, +5.0, 1.0, 0.1, 2.0, 2.0), 0.0);
+  EXPECT_DOUBLE_EQ(SPHDI::cd10_local_alpha(+1.0, -5.0, 1.0, 0.1, 2.0, 2.0), 0.0);
   // (2h)^2 A = (v_sig/2)^2: half of alpha_max
   const double h = 0.1, vsig = 2.0, amax = 2.0;
   const double A = (0.5 * vsig) * (0.5 * vsig) / (4 * h * h);
-  EXPECT_NEAR(SPHDI::cd10_local_alpha(-A, 1.0, h, vsig, amax), 1.0, 1e-14);
-  EXPECT_NEAR(SPHDI::cd10_local_alpha(-A, 0.5, h, vsig, amax), amax * 0.5 / 1.5, 1e-14);
+  EXPECT_NEAR(SPHDI::cd10_local_alpha(-1.0, -A, 1.0, h, vsig, amax), 1.0, 1e-14);
+  EXPECT_NEAR(SPHDI::cd10_local_alpha(-1.0, -A, 0.5, h, vsig, amax), amax * 0.5 / 1.5, 1e-14);
   // a strong source: alpha_max
-  EXPECT_NEAR(SPHDI::cd10_local_alpha(-1e12, 1.0, h, vsig, amax), amax, 1e-9);
+  EXPECT_NEAR(SPHDI::cd10_local_alpha(-1.0, -1e12, 1.0, h, vsig, amax), amax, 1e-9);
 }
 
 TEST(CD10, JumpsUpAndDecaysOnTau)
@@ -136,7 +138,7 @@ TEST(Viscosity, AdvanceDispatches)
   EXPECT_DOUBLE_EQ(v.advance(0.5, -2.0, 0.3, 0.0, 1.5, 3.0, 0.1, 0.01),
                    SPHDI::mm97_alpha(0.5, -2.0, 1.5, 0.1, 0.01, 0.1, 1.0, 0.1));
   v.set_evolution(AlphaEvolution::CD10);
-  const double loc = SPHDI::cd10_local_alpha(-40.0, SPHDI::cd10_limiter(-2.0, 0.3), 0.1, 3.0, 2.0);
+  const double loc = SPHDI::cd10_local_alpha(-2.0, -40.0, SPHDI::cd10_limiter(-2.0, 0.3), 0.1, 3.0, 2.0);
   EXPECT_DOUBLE_EQ(v.advance(0.5, -2.0, 0.3, -40.0, 1.5, 3.0, 0.1, 0.01),
                    SPHDI::cd10_alpha(0.5, loc, 0.1, 3.0, 0.01, 0.0, 0.05));
 }

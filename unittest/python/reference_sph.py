@@ -51,8 +51,12 @@ def separations(x, box_lengths, periodic):
 
 
 def evaluate(x, v, mass, esph, gamma, h, dim, box_lengths, periodic, formulation="disph",
-             kernel="cubic", tc92=True, alpha=0.0, beta=3.0, balsara=False, exponent=1.0):
-    """Sums, forces m a, and m du/dt for every particle (doc/theory.md, sections 5, 6)."""
+             kernel="cubic", tc92=True, alpha=0.0, beta=3.0, balsara=False, exponent=1.0,
+             alpha_i=None):
+    """Sums, forces m a, and m du/dt for every particle (doc/theory.md, sections 5, 6);
+    ``alpha_i``: per-particle alpha of a time-dependent switch (alpha_ij their mean,
+    times the Balsara factor with ``balsara``), used where alpha > 0. Also returns
+    div v, |curl v| and the signal velocity max(2 c_i, max_j c_i + c_j - beta min(w_ij, 0))."""
     n = len(mass)
     d = separations(np.asarray(x, float), box_lengths, periodic)
     r = np.sqrt((d**2).sum(-1))
@@ -100,18 +104,22 @@ def evaluate(x, v, mass, esph, gamma, h, dim, box_lengths, periodic, formulation
 
     fpair = -(cij * gi + cji * gj) * rinv
     dedt = (cij * gi * rinv * dvdr).sum(1)
+    # div v and curl v with xt weights (Balsara switch, time-dependent alpha)
+    gvec = (xtw[None, :] * gi * rinv)[..., None] * d
+    divv = -(gvec * dv).sum(-1).sum(1) / yt
+    curl = np.cross(dv, gvec).sum(1)
+    curlv = np.sqrt((curl**2).sum(-1)) / yt
+    w = dvdr * rinv
+    inside_i = (r < SUPPORT * h[:, None]) & ~np.eye(n, dtype=bool)
+    vsig_pair = c[:, None] + c[None, :] - beta * np.minimum(w, 0)
+    signal_velocity = np.maximum(2 * c, np.where(inside_i, vsig_pair, 0).max(1))
     if alpha > 0:
-        # Balsara switch from div v and curl v with xt weights
-        gvec = (xtw[None, :] * gi * rinv)[..., None] * d
-        divv = -(gvec * dv).sum(-1).sum(1) / yt
-        curl = np.cross(dv, gvec).sum(1)
-        curlv = np.sqrt((curl**2).sum(-1)) / yt
+        base = 0.5 * (alpha_i[:, None] + alpha_i[None, :]) if alpha_i is not None else alpha * np.ones((n, n))
         if balsara:
             B = np.abs(divv) / (np.abs(divv) + curlv + 1e-4 * c / h)
-            aij = 0.5 * alpha * (B[:, None] + B[None, :])
+            aij = base * 0.5 * (B[:, None] + B[None, :])
         else:
-            aij = alpha * np.ones((n, n))
-        w = dvdr * rinv
+            aij = base
         vsig = c[:, None] + c[None, :] - beta * np.minimum(w, 0)
         Pi = np.where(w < 0, -aij * vsig * w / (rho[:, None] + rho[None, :]), 0.0)
         mm = mass[:, None] * mass[None, :]
@@ -123,4 +131,41 @@ def evaluate(x, v, mass, esph, gamma, h, dim, box_lengths, periodic, formulation
     neighbors = ((r < support[:, None]) & ~np.eye(n, dtype=bool)).sum(1)
     measure = unit_ball(dim) * (2 * h) ** dim * yt / xtw
     return dict(y=y, yt=yt, A=A, P=P, rho=rho, force=force, desph=dedt, number_density=number_density,
-                neighbors=neighbors, measure=measure, r=r)
+                neighbors=neighbors, measure=measure, r=r, divv=divv, curlv=curlv, c=c,
+                signal_velocity=signal_velocity)
+
+
+def _rk4(rate, alpha, dt, substeps):
+    k = dt / substeps
+    for _ in range(substeps):
+        k1 = rate(alpha)
+        k2 = rate(alpha + 0.5 * k * k1)
+        k3 = rate(alpha + 0.5 * k * k2)
+        k4 = rate(alpha + k * k3)
+        alpha = alpha + k / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return alpha
+
+
+def mm97_step(alpha, divv, c, h, dt, alpha_min=0.1, alpha_max=1.0, decay=0.1, substeps=400):
+    """One step of d alpha/dt = -(alpha - alpha_min) C c/h + max(-div v, 0)(alpha_max - alpha)
+    (Morris & Monaghan 1997 with Rosswog's source), the coefficients held at the end
+    of the step, by brute-force RK4 sub-steps."""
+    source = np.maximum(-divv, 0.0)
+    return _rk4(lambda a: -(a - alpha_min) * decay * c / h + source * (alpha_max - a), alpha, dt, substeps)
+
+
+def cd10_step(alpha, divv, curlv, divv_before, h, vsig, dt, alpha_min=0.0, alpha_max=2.0, decay=0.05,
+              substeps=400):
+    """One step of Cullen & Dehnen (2010) in the package's form: d(div v)/dt from the
+    change of div v over the step, xi = (div v)^2/((div v)^2 + |curl v|^2),
+    A = xi max(-d(div v)/dt, 0) where div v < 0 (else 0), alpha_loc = alpha_max (2h)^2 A/((v_sig/2)^2 + (2h)^2 A);
+    alpha takes max(alpha_loc, alpha_min) where that is larger, else relaxes to it as
+    d alpha/dt = -(alpha - target) l v_sig/(2h) (RK4 sub-steps)."""
+    denom = divv**2 + curlv**2
+    xi = np.where(denom > 0, divv**2 / np.where(denom > 0, denom, 1.0), 0.0)
+    A = np.where(divv < 0, xi * np.maximum(-(divv - divv_before) / dt, 0.0), 0.0)
+    q = (2 * h) ** 2 * A
+    loc = alpha_max * q / ((0.5 * vsig) ** 2 + q)
+    target = np.maximum(loc, alpha_min)
+    relaxed = _rk4(lambda a: -(a - target) * decay * vsig / (2 * h), alpha, dt, substeps)
+    return np.where(alpha <= target, target, relaxed)

@@ -33,6 +33,14 @@ def test_good_input_runs():
     run_script()
 
 
+def test_switch_keywords_run():
+    """The time-dependent switches with and without their keywords."""
+    run_script(pair="pair_style disph disph switch mm97")
+    run_script(pair="pair_style disph disph switch mm97 alpha_min 0.05 alpha_max 1.5 decay 0.2 balsara yes "
+                    "exponent 0.5")
+    run_script(pair="pair_style disph disph viscosity 1 2 switch cd10 alpha_max 1.5 decay 0.1 kernel wendland2")
+
+
 def test_formulation_word_is_optional_and_defaults_to_disph():
     """Inside pair_style hybrid the word 'disph' would start a new sub-style, so
     DISPH can be written without it."""
@@ -56,6 +64,15 @@ def test_formulation_word_is_optional_and_defaults_to_disph():
     (dict(pair="pair_style disph disph kernel"), r"keyword 'kernel' needs 1 value"),
     (dict(pair="pair_style disph disph kernel wendland2 gradient tc92"), r"tc92 is defined for kernel cubic only"),
     (dict(pair="pair_style disph disph switch foo"), r"unknown switch 'foo'"),
+    (dict(pair="pair_style disph disph switch mm97 alpha_min -0.1"), r"switch mm97 alpha_min must be >= 0, got -0.1"),
+    (dict(pair="pair_style disph disph switch cd10 alpha_max 0"), r"switch cd10 alpha_max must be > 0, got 0"),
+    (dict(pair="pair_style disph disph switch mm97 decay -2"), r"switch mm97 decay must be > 0, got -2"),
+    (dict(pair="pair_style disph disph switch cd10 alpha_min 1.5 alpha_max 1"),
+     r"switch cd10 alpha_min 1.5 is larger than alpha_max 1"),
+    (dict(pair="pair_style disph disph switch cd10 balsara yes"), r"switch cd10 has no keyword 'balsara'"),
+    (dict(pair="pair_style disph disph switch mm97 balsara maybe"), r"Expected boolean parameter instead of 'maybe'"),
+    (dict(pair="pair_style disph disph switch mm97 decay"), r"switch mm97 keyword 'decay' needs a value"),
+    (dict(pair="pair_style disph disph switch mm97 alpha_max abc"), r"Expected floating point parameter instead of 'abc'"),
     (dict(pair="pair_style disph disph viscosity -1 3"), r"viscosity ALPHA BETA must be >= 0"),
     (dict(pair="pair_style disph disph bogus"), r"unknown keyword 'bogus'"),
     (dict(pair="pair_style disph disph exponent 0"), r"exponent must be in \(0,1\], got 0"),

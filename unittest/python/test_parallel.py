@@ -14,9 +14,9 @@ def data_file(tmp_path_factory):
     return S.write_random_gas(tmp_path_factory.mktemp("parallel"), 8, seed=21)
 
 
-def script(formulation, newton="on", steps=20, extra_before_run="", restart=None):
+def script(formulation, newton="on", steps=20, extra_before_run="", restart=None, switch="balsara"):
     setup = f"read_restart {restart}" if restart else "read_data gas.data"
-    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch balsara\n"
+    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch {switch}\n"
                                "pair_coeff * * 1.6666666666666667")
     return f"""
 units lj
@@ -66,3 +66,12 @@ def test_restart_continues_trajectory(data_file):
     restarted, _ = run(data_file, 2, script("disph", steps=10, restart="half.restart"))
     # both continued from step 10 with a new setup; restart must not change anything
     assert max_rel_diff(two_runs, restarted) < 1e-10
+
+
+@pytest.mark.parametrize("switch", ["mm97", "cd10", "mm97 balsara yes"])
+def test_ranks_agree_with_time_dependent_alpha(data_file, switch):
+    """alpha_i migrates with its atom and reaches the ghosts: 1 and 2 ranks agree."""
+    ref, _ = run(data_file, 1, script("disph", switch=switch))
+    other, log = run(data_file, 2, script("disph", switch=switch))
+    assert ranks(log) == 2
+    assert max_rel_diff(ref, other) < 1e-10
