@@ -4,7 +4,7 @@ import numpy as np
 import sphdi
 
 COLUMNS = ["h", "number_density", "pressure", "rho", "u", "dudt", "c", "divv", "curlv",
-           "switch", "grad_h_factor", "neighbors", "signal_velocity"]
+           "switch", "grad_h_factor", "neighbors", "signal_velocity", "alpha"]
 
 
 def perturbed_lattice(n_per_side, dim, box=1.0, jitter=0.0, seed=1):

@@ -1,5 +1,5 @@
 """Named per-particle output: the keywords of compute disph/atom select the same
-numbers as the keyword-less 13 columns, which agree with the brute-force reference;
+numbers as the keyword-less 14 columns, which agree with the brute-force reference;
 the Python snapshots carry h, n, P, rho and u by name for every scheme."""
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from sphdi import run, scenes
 GAMMA = 5 / 3
 # compute disph/atom's keywords, in the order of its keyword-less columns
 KEYWORDS = ["h", "n", "P", "rho", "u", "dudt", "c", "divv", "curlv", "balsara", "gradh",
-            "neighbors", "vsig"]
+            "neighbors", "vsig", "alpha"]
 
 
 def gas(dim, seed=4):

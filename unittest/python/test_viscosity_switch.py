@@ -13,7 +13,6 @@ from mpi_run import lmp_mpi, read_last_dump
 from sphdi import scenes
 
 GAMMA = 5 / 3
-ALPHA_COLUMN = 13    # compute disph/atom column of alpha (0-based), after vsig
 SWITCHES = {"mm97": "viscosity 1 3 switch mm97", "mm97 balsara": "viscosity 1 3 switch mm97 balsara yes",
             "cd10": "viscosity 1 3 switch cd10"}
 
@@ -31,10 +30,8 @@ def random_gas(dim, seed=3):
 
 
 def alpha_of(lmp):
-    """alpha_i sorted by atom ID, from compute disph/atom (1 rank)."""
-    nlocal = lmp.extract_global("nlocal")
-    order = np.argsort(lmp.numpy.extract_atom("id")[:nlocal])
-    return np.array(lmp.numpy.extract_compute("state", 1, 2)[:nlocal])[order][:, ALPHA_COLUMN]
+    """alpha_i sorted by atom ID (compute disph/atom, 1 rank)."""
+    return S.state(lmp)["alpha"]
 
 
 def sorted_atom(lmp, name):
