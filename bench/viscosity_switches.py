@@ -6,7 +6,7 @@ balsara, mm97 and cd10 (their defaults). Every run is small (< 2-3 min on one co
 
     .venv/bin/python bench/viscosity_switches.py [--only sod sedov contact kh] [--out DIR]
 
-prints a Markdown table (doc/stability.md, section "Viscosity switches" has it).
+prints a Markdown table (doc/validation.md, section "Viscosity switches" has it).
 """
 import argparse
 import json

@@ -268,7 +268,7 @@ def build_parser():
 
     def pair_options(p, where=""):
         p.add_argument("--alpha", type=float, help=f"viscosity alpha of pair disph{where} (default 1)")
-        p.add_argument("--switch", choices=("none", "balsara"), help=f"viscosity switch of pair disph{where}")
+        p.add_argument("--switch", choices=("none", "balsara", "mm97", "cd10"), help=f"viscosity switch of pair disph{where}")
         p.add_argument("--nngb", type=float, help=f"neighbor number{where} (default 50 in 3-D, 20 in 2-D)")
         p.add_argument("--kernel", choices=("cubic", "wendland2", "wendland4"), help=f"kernel of pair disph{where}")
 

@@ -40,7 +40,8 @@ class Options:
     viscosity : (float, float)
         ALPHA and BETA of the artificial viscosity of pair disph.
     switch : str
-        Viscosity switch of pair disph: "none" or "balsara".
+        Viscosity switch of pair disph: "none", "balsara", "mm97" or "cd10"
+        (the words after the keyword switch; e.g. "mm97 alpha_min 0.05").
     kernel : str
         Kernel of pair disph: "cubic", "wendland2" or "wendland4".
     idealgas_alpha : float
