@@ -1,6 +1,6 @@
 """The viscosity switches of pair disph measured on the small cases where they matter:
 the 3-D Sod tube (L1 of the density, the contact blip), the 3-D Sedov blast with
-plain DISPH (k = 1), the equal-mass 10:1 contact square and the sharp 4:1
+plain DISPH (k = 1; also with mm97 and cd10 given each other's alpha_max), the equal-mass 10:1 contact square and the sharp 4:1
 Kelvin-Helmholtz layer of doc/validation.md (2-D, n = 32), each with switch none,
 balsara, mm97 and cd10 (their defaults). Every run is small (< 2-3 min on one core).
 
@@ -16,6 +16,8 @@ from sphdi import extremes, validate
 
 SWITCHES = ("none", "balsara", "mm97", "cd10")
 CASES = ("sod", "sedov", "contact", "kh")
+# the Sedov blast also with the other switch's alpha_max: what keeps DISPH running
+SEDOV_VARIANTS = ("mm97 alpha_max 2", "cd10 alpha_max 1")
 
 
 def sod(switch, out):
@@ -48,7 +50,7 @@ def kh(switch, out):
 def table(results):
     lines = []
     for case in CASES:
-        rows = [(s, results[case][s]) for s in SWITCHES if s in results.get(case, {})]
+        rows = [(s, r) for s, r in results.get(case, {}).items()]
         if not rows:
             continue
         keys = [k for k in rows[0][1] if k not in ("steps", "why")]
@@ -71,7 +73,7 @@ def main():
     path = os.path.join(args.out, "results.json")
     results = json.load(open(path)) if os.path.exists(path) else {}
     for case in args.only:
-        for switch in args.switches:
+        for switch in args.switches + (list(SEDOV_VARIANTS) if case == "sedov" else []):
             try:
                 r = globals()[case](switch, args.out)
             except Exception as exc:    # a run that stops is a result

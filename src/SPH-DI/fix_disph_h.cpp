@@ -805,8 +805,8 @@ void FixDISPHH::clear_non_gas(int nlocal)
 
 /* the per-particle alpha of a time-dependent viscosity switch (the update rule is
    SPHDI::Viscosity::advance), once per force evaluation after the solves, at the
-   end-of-step div v, curl v and signal velocity: a setup or a minimisation only
-   gives unset alpha their initial value and keeps the div v the next step's
+   end-of-step div v, curl v and signal velocity: a particle without alpha gets its
+   initial value; a setup or a minimisation only keeps the div v the next step's
    d(div v)/dt starts from (a run that continues the saved state recomputes the
    div v of its last step, so it continues the switch unchanged) */
 void FixDISPHH::advance_alpha(int nlocal)
@@ -816,8 +816,9 @@ void FixDISPHH::advance_alpha(int nlocal)
   const double dt = update->dt;
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
-    if (alpha[i] == ALPHA_UNSET) alpha[i] = visc.initial_alpha();
-    if (!solve_in_setup) {
+    if (alpha[i] == ALPHA_UNSET)    // new: no div v of a step before (cd10) yet
+      alpha[i] = visc.initial_alpha();
+    else if (!solve_in_setup) {
       const double ddivv_dt = (divv[i] - divv_prev[i]) / dt;
       alpha[i] = visc.advance(alpha[i], divv[i], curlv[i], ddivv_dt, sound_speed[i],
                               signal_velocity[i], h[i], dt);
@@ -1294,6 +1295,6 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
 
 double FixDISPHH::memory_usage()
 {
-  return static_cast<double>(atom->nmax) * (4 + NSAVED) * sizeof(double) +
+  return static_cast<double>(atom->nmax) * (5 + NSAVED) * sizeof(double) +
       static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
 }
