@@ -630,44 +630,44 @@ double PairDISPH::init_one(int i, int j)
 
 void PairDISPH::write_restart_settings(FILE *fp)
 {
+  // flags[3]: the Balsara factor (bit 0) and the alpha evolution (bits 1-): files of
+  // earlier versions hold 0 or 1 there and no switch parameters
+  const int evolution = static_cast<int>(viscosity_.evolution);
   int flags[5] = {static_cast<int>(scheme_.formulation), static_cast<int>(kernel_type),
-                  gradient_tc92, viscosity_.balsara ? 1 : 0, energy_fixed};
+                  gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1), energy_fixed};
   fwrite(flags, sizeof(int), 5, fp);
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
   fwrite(&scheme_.exponent, sizeof(double), 1, fp);
-  const int evolution = static_cast<int>(viscosity_.evolution);
-  fwrite(&evolution, sizeof(int), 1, fp);
+  if (evolution == 0) return;
   const double params[3] = {viscosity_.alpha_min, viscosity_.alpha_max, viscosity_.decay};
   fwrite(params, sizeof(double), 3, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
-  int flags[5], evolution = 0;
+  int flags[5];
   double params[3] = {0.0, 0.0, 0.0};
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.beta, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
-    utils::sfread(FLERR, &evolution, sizeof(int), 1, fp, nullptr, error);
-    utils::sfread(FLERR, params, sizeof(double), 3, fp, nullptr, error);
+    if (flags[3] >> 1) utils::sfread(FLERR, params, sizeof(double), 3, fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&viscosity_.beta, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&scheme_.exponent, 1, MPI_DOUBLE, 0, world);
-  MPI_Bcast(&evolution, 1, MPI_INT, 0, world);
   MPI_Bcast(params, 3, MPI_DOUBLE, 0, world);
-  viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(evolution);
-  viscosity_.alpha_min = params[0];
-  viscosity_.alpha_max = params[1];
-  viscosity_.decay = params[2];
   scheme_.formulation = static_cast<Formulation>(flags[0]);
   kernel_type = static_cast<KernelType>(flags[1]);
   gradient_tc92 = flags[2];
-  viscosity_.balsara = flags[3] != 0;
+  viscosity_.balsara = (flags[3] & 1) != 0;
+  viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(flags[3] >> 1);
+  viscosity_.alpha_min = params[0];
+  viscosity_.alpha_max = params[1];
+  viscosity_.decay = params[2];
   energy_fixed = flags[4];
 }
 

@@ -268,7 +268,7 @@ def data_dir(tmp_path_factory):
 
 
 @pytest.mark.parametrize("nprocs", [1, 2])
-@pytest.mark.parametrize("switch", ["mm97", "cd10"])
+@pytest.mark.parametrize("switch", ["mm97", "cd10", "mm97 balsara"])
 def test_restart_continues_alpha(data_dir, tmp_path, switch, nprocs):
     """2N steps in one run against N steps, write_restart, read_restart and N steps:
     alpha_i and the trajectory agree to round-off (1 and 2 ranks: test_parallel.py)."""
@@ -281,7 +281,7 @@ def test_restart_continues_alpha(data_dir, tmp_path, switch, nprocs):
     lmp_mpi(nprocs, script("read_restart half.restart", 10, switch), str(tmp_path / "restarted"))
     a = read_last_dump(f"{tmp_path}/continuous/final.dump")
     b = read_last_dump(f"{tmp_path}/restarted/final.dump")
-    amin, amax = (0.1, 1.0) if switch == "mm97" else (0.0, 2.0)
+    amin, amax = (0.0, 2.0) if switch == "cd10" else (0.1, 1.0)
     assert a["c_st"].min() >= amin and a["c_st"].max() <= amax and a["c_st"].std() > 1e-3
     for c in ("x", "y", "z", "vx", "vy", "vz", "c_st"):
         assert np.abs(a[c] - b[c]).max() <= 1e-13 * np.abs(a[c]).max(), c
