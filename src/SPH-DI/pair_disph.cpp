@@ -173,10 +173,10 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const double *h = fix_h->h;
   const double *gradh = fix_h->grad_h_factor;
   const double *bswitch = fix_h->balsara;
+  const double *alpha = fix_h->alpha;    // alpha_i of a time-dependent switch
   const double *cs = fix_h->sound_speed;
   const bool visc = viscosity_.active();
   const bool conduct = conduction_.active();
-  const bool use_switch = visc && viscosity_.balsara;
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
   const double pi_scale = units_.specific_energy(1.0);
@@ -230,8 +230,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       if constexpr (COSMO) dvdr_visc += cf.hubble_flow * rsq;
 
       if (visc && dvdr_visc < 0.0) {
-        const double alpha_ij =
-            use_switch ? 0.5 * viscosity_.alpha * (bswitch[i] + bswitch[j]) : viscosity_.alpha;
+        const double alpha_ij = viscosity_.pair_alpha(alpha[i], alpha[j], bswitch[i], bswitch[j]);
         const double mj = mass_of(j);
         double ci = cs[i], cj = cs[j];
         if constexpr (COSMO) {
@@ -342,7 +341,7 @@ void PairDISPH::allocate()
 }
 
 /* pair_style disph disph|ssph [kernel K] [gradient tc92|exact] [viscosity A B]
-   [switch balsara|none] [exponent K|auto C] [energy integrate|fixed]
+   [switch balsara|none|mm97 ...|cd10 ...] [exponent K|auto C] [energy integrate|fixed]
    [conduction ALPHA_U price|velocity] */
 namespace {
 bool is_settings_keyword(const std::string &word)
@@ -435,14 +434,7 @@ void PairDISPH::settings(int narg, char **arg)
       iarg += 2;
     } else if (kw == "switch") {
       need(1, "switch");
-      const std::string s = arg[iarg + 1];
-      if (s == "balsara")
-        viscosity_.balsara = true;
-      else if (s == "none")
-        viscosity_.balsara = false;
-      else
-        error->all(FLERR, "Pair style disph: unknown switch '{}' (expected balsara or none)", s);
-      iarg += 2;
+      iarg = parse_switch(narg, arg, iarg + 1);
     } else if (kw == "energy") {
       need(1, "energy");
       const std::string e = arg[iarg + 1];
@@ -478,6 +470,59 @@ void PairDISPH::settings(int narg, char **arg)
                  Kernel::name(kernel_type));
     gradient_tc92 = 0;
   }
+}
+
+/* switch balsara | none | mm97 [alpha_min A] [alpha_max A] [decay C] [balsara yes|no]
+   | cd10 [alpha_min A] [alpha_max A] [decay L], from arg[iarg]; returns the index
+   after the last word read */
+int PairDISPH::parse_switch(int narg, char **arg, int iarg)
+{
+  using SPHDI::AlphaEvolution;
+  const std::string s = arg[iarg++];
+  viscosity_.set_evolution(AlphaEvolution::NONE);
+  viscosity_.balsara = false;
+  if (s == "balsara")
+    viscosity_.balsara = true;
+  else if (s == "mm97")
+    viscosity_.set_evolution(AlphaEvolution::MM97);
+  else if (s == "cd10")
+    viscosity_.set_evolution(AlphaEvolution::CD10);
+  else if (s != "none")
+    error->all(FLERR,
+               "Pair style disph: unknown switch '{}' (expected balsara, none, mm97 or cd10)", s);
+  if (viscosity_.evolution == AlphaEvolution::NONE) return iarg;
+  while (iarg < narg) {
+    const std::string kw = arg[iarg];
+    if (kw != "alpha_min" && kw != "alpha_max" && kw != "decay" && kw != "balsara") break;
+    if (iarg + 1 >= narg)
+      error->all(FLERR, "Pair style disph: switch {} keyword '{}' needs a value", s, kw);
+    const char *val = arg[iarg + 1];
+    if (kw == "balsara") {
+      if (viscosity_.evolution != AlphaEvolution::MM97)
+        error->all(FLERR, "Pair style disph: switch {} has no keyword 'balsara' (mm97 only)", s);
+      viscosity_.balsara = utils::logical(FLERR, val, false, lmp) == 1;
+    } else {
+      const double value = utils::numeric(FLERR, val, false, lmp);
+      if (kw == "alpha_min") {
+        if (!(value >= 0.0))
+          error->all(FLERR, "Pair style disph: switch {} alpha_min must be >= 0, got {}", s, val);
+        viscosity_.alpha_min = value;
+      } else if (kw == "alpha_max") {
+        if (!(value > 0.0))
+          error->all(FLERR, "Pair style disph: switch {} alpha_max must be > 0, got {}", s, val);
+        viscosity_.alpha_max = value;
+      } else {
+        if (!(value > 0.0))
+          error->all(FLERR, "Pair style disph: switch {} decay must be > 0, got {}", s, val);
+        viscosity_.decay = value;
+      }
+    }
+    iarg += 2;
+  }
+  if (viscosity_.alpha_min > viscosity_.alpha_max)
+    error->all(FLERR, "Pair style disph: switch {} alpha_min {} is larger than alpha_max {}", s,
+               viscosity_.alpha_min, viscosity_.alpha_max);
+  return iarg;
 }
 
 void PairDISPH::set_gamma(int ilo, int ihi, double value)
@@ -547,6 +592,10 @@ void PairDISPH::init_style()
                "lengths), found {}",
                fixes.size());
   fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
+  if (viscosity_.time_dependent() && !modify->get_fix_by_style("^disph/cosmo$").empty())
+    error->all(FLERR, "Pair style disph: switch {} is not available with fix disph/cosmo (its "
+                      "div v would miss the Hubble flow)",
+               viscosity_.evolution == SPHDI::AlphaEvolution::MM97 ? "mm97" : "cd10");
   units_ = SPHDI::Units{force->mvv2e, force->ftm2v};
   if (!units_.consistent())
     error->all(FLERR,
@@ -668,8 +717,11 @@ double PairDISPH::init_one(int i, int j)
 
 void PairDISPH::write_restart_settings(FILE *fp)
 {
+  // flags[3]: the Balsara factor (bit 0) and the alpha evolution (bits 1-): files of
+  // earlier versions hold 0 or 1 there and no switch parameters
+  const int evolution = static_cast<int>(viscosity_.evolution);
   int flags[5] = {static_cast<int>(scheme_.formulation), static_cast<int>(kernel_type),
-                  gradient_tc92, viscosity_.balsara ? 1 : 0, energy_fixed};
+                  gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1), energy_fixed};
   fwrite(flags, sizeof(int), 5, fp);
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
@@ -677,11 +729,15 @@ void PairDISPH::write_restart_settings(FILE *fp)
   const int signal = static_cast<int>(conduction_.signal);
   fwrite(&conduction_.alpha, sizeof(double), 1, fp);
   fwrite(&signal, sizeof(int), 1, fp);
+  if (evolution == 0) return;
+  const double params[3] = {viscosity_.alpha_min, viscosity_.alpha_max, viscosity_.decay};
+  fwrite(params, sizeof(double), 3, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
   int flags[5], signal = 0;
+  double params[3] = {0.0, 0.0, 0.0};
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
@@ -689,6 +745,7 @@ void PairDISPH::read_restart_settings(FILE *fp)
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &conduction_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &signal, sizeof(int), 1, fp, nullptr, error);
+    if (flags[3] >> 1) utils::sfread(FLERR, params, sizeof(double), 3, fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
@@ -697,10 +754,15 @@ void PairDISPH::read_restart_settings(FILE *fp)
   MPI_Bcast(&conduction_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&signal, 1, MPI_INT, 0, world);
   conduction_.signal = static_cast<SPHDI::ConductionSignal>(signal);
+  MPI_Bcast(params, 3, MPI_DOUBLE, 0, world);
   scheme_.formulation = static_cast<Formulation>(flags[0]);
   kernel_type = static_cast<KernelType>(flags[1]);
   gradient_tc92 = flags[2];
-  viscosity_.balsara = flags[3] != 0;
+  viscosity_.balsara = (flags[3] & 1) != 0;
+  viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(flags[3] >> 1);
+  viscosity_.alpha_min = params[0];
+  viscosity_.alpha_max = params[1];
+  viscosity_.decay = params[2];
   energy_fixed = flags[4];
 }
 

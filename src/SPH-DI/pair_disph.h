@@ -89,6 +89,7 @@ class PairDISPH : public Pair {
   void allocate();
   void set_gamma(int ilo, int ihi, double value);
   double read_gamma_file(const char *file);
+  int parse_switch(int narg, char **arg, int iarg);
   void particle_terms(int nall);
   void check_time_integration();
   void resolve_exponent();

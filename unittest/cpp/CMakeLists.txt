@@ -60,3 +60,9 @@ add_executable(test_timebins test_timebins.cpp)
 target_include_directories(test_timebins PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_timebins PRIVATE GTest::gtest_main)
 add_test(NAME timebins COMMAND test_timebins)
+
+# the artificial viscosity and its time-dependent switches: header-only, no LAMMPS
+add_executable(test_viscosity test_viscosity.cpp)
+target_include_directories(test_viscosity PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+target_link_libraries(test_viscosity PRIVATE GTest::gtest_main)
+add_test(NAME viscosity COMMAND test_viscosity)

@@ -14,9 +14,9 @@ def data_file(tmp_path_factory):
     return S.write_random_gas(tmp_path_factory.mktemp("parallel"), 8, seed=21)
 
 
-def script(formulation, newton="on", steps=20, extra_before_run="", restart=None, pair_extra=""):
+def script(formulation, newton="on", steps=20, extra_before_run="", restart=None, switch="balsara", pair_extra=""):
     setup = f"read_restart {restart}" if restart else "read_data gas.data"
-    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch balsara {pair_extra}\n"
+    pair = "" if restart else (f"pair_style disph {formulation} viscosity 1 3 switch {switch} {pair_extra}\n"
                                "pair_coeff * * 1.6666666666666667")
     return f"""
 units lj
@@ -101,3 +101,11 @@ def test_exponent_auto_restarts_with_the_chosen_k(data_file):
     run(data_file, 1, script("disph", steps=10, pair_extra=extra) + "write_restart half.restart\n")
     restarted, _ = run(data_file, 1, script("disph", steps=10, restart="half.restart"))
     assert max_rel_diff(two_runs, restarted) < 1e-10
+
+@pytest.mark.parametrize("switch", ["mm97", "cd10", "mm97 balsara yes"])
+def test_ranks_agree_with_time_dependent_alpha(data_file, switch):
+    """alpha_i migrates with its atom and reaches the ghosts: 1 and 2 ranks agree."""
+    ref, _ = run(data_file, 1, script("disph", switch=switch))
+    other, log = run(data_file, 2, script("disph", switch=switch))
+    assert ranks(log) == 2
+    assert max_rel_diff(ref, other) < 1e-10
