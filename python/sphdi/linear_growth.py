@@ -11,14 +11,28 @@ modes that are still linear.  Comparing with the same realisation's initial spec
 modes, so the ratio measures the integrator, the comoving gravity and the mode
 coupling only.
 
+The modes of a particle lattice do not grow as those of the continuum: the force
+on a lattice displaced by a plane wave of wavevector k is 4 pi G rho_mean M(k)
+times the displacement, with the 3 x 3 matrix M(k) (the dynamical matrix) equal
+to k k / k^2 only as k spacing -> 0 (Joyce, Marcos, Gabrielli, Baertschiger &
+Sylos Labini 2005; Marcos et al. 2006).  :func:`lattice_dynamical_matrix`
+measures M(k) for every k of the lattice from the forces of LAMMPS on a slightly
+displaced lattice (the same pair style, PPPM and mesh as the run) and
+:func:`lattice_growth_ratios` integrates the linear equation of motion of each
+mode with it, u'' + (2 + dln H/dln a) u' = (3/2) Omega_m(a) M u in ln a, from the
+initial conditions' displacement and velocity: the ratio P(k, a) / [P(k, a_i)
+(D/D_i)^2] that the lattice gives in the linear regime, per bin.
+
 ``python -m sphdi linear-growth --n 64`` is the validation-size run (32^3 in the tests).
 """
 import argparse
+import dataclasses
 import json
 import math
 import os
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from . import cosmo_scenes, lammps_data, units
 from .cosmology import Cosmology
@@ -89,10 +103,12 @@ def growth_ratios(initial_x, frames, box, n_grid, cosmology, a_begin):
 
 
 def run_linear_growth(out, n=32, box=DEFAULT_BOX, z_begin=DEFAULT_Z_BEGIN, outputs=DEFAULT_OUTPUTS,
-                      cosmology=None, seed=1, lpt_order=2, nprocs=1, **script_options):
+                      cosmology=None, seed=1, lpt_order=2, nprocs=1, lattice=False, **script_options):
     """ICs, run and analysis in directory ``out``. Returns a dict: k (1/Mpc), mode
     counts, z of each output, the ratios (one row per output) and the wall time; also
-    written as ``out/linear_growth.json``."""
+    written as ``out/linear_growth.json``.  ``lattice``: also the ratios that linear
+    theory gives on the particle lattice (:func:`lattice_growth_ratios`, key
+    "lattice", the first bins), from the dynamical matrix measured in ``out/lattice``."""
     cosmology = cosmology or Cosmology()
     os.makedirs(out, exist_ok=True)
     scene, _ = cosmo_scenes.write_cosmo_ics(os.path.join(out, "ics"), box, n, z_begin, cosmology,
@@ -109,18 +125,108 @@ def run_linear_growth(out, n=32, box=DEFAULT_BOX, z_begin=DEFAULT_Z_BEGIN, outpu
                                      1.0 / (1.0 + z_begin))
     result = dict(n=n, box=box, z_begin=z_begin, k=k.tolist(), modes=count.tolist(), z=list(outputs),
                   ratios=[ratios[a].tolist() for a, _ in frames], wall=wall)
+    if lattice:
+        matrix = lattice_dynamical_matrix(os.path.join(out, "lattice"), n, box, cosmology, **script_options)
+        theory = lattice_growth_ratios(matrix, scene.meta["psi"], box, cosmology, 1.0 / (1.0 + z_begin),
+                                       [a for a, _ in frames], nbins=min(8, n // 2 - 1))
+        result["lattice"] = theory.tolist()
     with open(os.path.join(out, "linear_growth.json"), "w") as fh:
         json.dump(result, fh, indent=1)
     return result
 
 
-def table(result, nbins=6):
-    """The ratios of the first nbins bins as a markdown table (rows: z)."""
+def lattice_dynamical_matrix(out, n, box=DEFAULT_BOX, cosmology=None, amplitude=1e-5, seed=3, **script_options):
+    """M_ab(k) of the n^3 simple-cubic lattice of the run (:func:`input_script`'s
+    force field with ``script_options``): three force evaluations (LAMMPS ``run
+    0`` in ``out``), each with a random displacement of ``amplitude`` spacings
+    along one axis; by linearity and the lattice's inversion symmetry the Fourier
+    modes of the forces are f_a(k) = m 4 pi G rho_mean M_ab(k) u_b(k) for every k.
+    Returns a complex (3, 3, n, n, n) array over numpy's fftn layout (real up to
+    the round-off of the forces; M = k k / k^2 for a continuum)."""
+    cosmology = cosmology or Cosmology()
+    rng = np.random.default_rng(seed)
+    lattice = cosmo_scenes.zeldovich_ics(box, n, DEFAULT_Z_BEGIN, cosmology, gas=False, lpt_order=1,
+                                         linear_modes=np.zeros((n, n, n // 2 + 1), complex))
+    q = lattice.meta["q"]
+    norm = lattice.mass[0] * 4.0 * math.pi * units.G * cosmology.mean_matter_density
+    matrix = np.zeros((3, 3, n, n, n), complex)
+    for b in range(3):
+        directory = os.path.join(out, f"axis{b}")
+        os.makedirs(directory, exist_ok=True)
+        u = np.zeros_like(q)
+        u[:, b] = amplitude * box / n * rng.standard_normal(len(q))
+        cosmo_scenes.write_comoving_data(os.path.join(directory, "ics.data"),
+                                         dataclasses.replace(lattice, x=np.mod(q + u, box)),
+                                         f"{n}^3 lattice displaced along axis {b} (sphdi.linear_growth)")
+        script = input_script(cosmology, box, n, DEFAULT_Z_BEGIN, (), **script_options)
+        script += "run 0\nwrite_dump all custom forces.dump id fx fy fz modify format float %.17g\n"
+        with open(os.path.join(directory, "in.forces"), "w") as fh:
+            fh.write(script)
+        execute("in.forces", directory)
+        frame = lammps_data.read_dump(os.path.join(directory, "forces.dump"))[-1]
+        order = np.argsort(frame["id"])
+        u_k = np.fft.fftn(u[:, b].reshape(n, n, n))
+        for a, name in enumerate(("fx", "fy", "fz")):
+            matrix[a, b] = np.fft.fftn(frame[name][order].reshape(n, n, n)) / (norm * u_k)
+    return matrix
+
+
+def _linear_growth_with(eigenvalues, cosmology, a_begin, a_out):
+    """g(a) of u'' + (2 + dln E/dln a) u' = (3/2) Omega_m(a) eps u (' = d/dln a) for
+    each eps, from g = 1, g' = f(a_begin) (the continuum growing mode's velocity,
+    as the initial conditions have it); shape (len(a_out), len(eigenvalues))."""
+    eps = np.ravel(eigenvalues)
+    m = eps.size
+
+    def rhs(s, y):
+        a = math.exp(s)
+        e2 = float(cosmology.E(a)) ** 2
+        dlnE = (-3.0 * cosmology.Omega_m / a ** 3 - 2.0 * cosmology.Omega_k / a ** 2) / (2.0 * e2)
+        omega_m = cosmology.Omega_m / (a ** 3 * e2)
+        return np.concatenate([y[m:], -(2.0 + dlnE) * y[m:] + 1.5 * omega_m * eps * y[:m]])
+
+    start = np.concatenate([np.ones(m), np.full(m, float(cosmology.growth_rate(a_begin)))])
+    sol = solve_ivp(rhs, (math.log(a_begin), math.log(max(a_out))), start, t_eval=np.log(a_out),
+                    method="DOP853", rtol=1e-10, atol=1e-12)
+    return sol.y[:m].T
+
+
+def lattice_growth_ratios(matrix, displacement, box, cosmology, a_begin, a_out, nbins=6):
+    """The linear-theory P(k, a) / [P(k, a_i) (D(a)/D(a_i))^2] of the lattice whose
+    :func:`lattice_dynamical_matrix` is ``matrix``, for the initial displacements
+    ``displacement`` (N, 3; the initial conditions' meta["psi"], lattice order) and
+    each a of ``a_out``: every mode's density k.u grows along the eigenvectors of
+    M(k) with its eigenvalue's growth, and a bin of width k_f averages the modes
+    with their initial power as weights, as the measured spectrum does.  Returns
+    an array (len(a_out), nbins) for the bins around 1, 2, ... nbins k_f."""
+    n = matrix.shape[-1]
+    index = np.fft.fftfreq(n, 1.0 / n)
+    kvec = np.stack(np.meshgrid(index, index, index, indexing="ij"), -1)
+    kabs = np.sqrt((kvec ** 2).sum(-1))
+    psi_k = np.stack([np.fft.fftn(displacement[:, c].reshape(n, n, n)) for c in range(3)], -1)
+    weight = np.abs((kvec * psi_k).sum(-1)) ** 2
+    chosen = (kabs > 0.5) & (kabs < nbins + 0.5)
+    m = np.moveaxis(matrix[..., chosen].real, -1, 0)          # (modes, 3, 3)
+    eigenvalues, vectors = np.linalg.eigh(0.5 * (m + np.swapaxes(m, 1, 2)))
+    khat = kvec[chosen] / kabs[chosen][:, None]
+    share = np.einsum("mi,mij->mj", khat, vectors) ** 2       # (k.v_j)^2 / k^2, sums to 1
+    growth = _linear_growth_with(eigenvalues, cosmology, a_begin, a_out).reshape(len(a_out), -1, 3)
+    d = np.array([float(cosmology.growth_factor(a)) for a in a_out]) / float(cosmology.growth_factor(a_begin))
+    ratio = (np.einsum("mj,amj->am", share, growth) / d[:, None]) ** 2
+    bins, w = np.rint(kabs[chosen]).astype(int), weight[chosen]
+    return np.column_stack([(ratio[:, bins == b] * w[bins == b]).sum(1) / w[bins == b].sum()
+                            for b in range(1, nbins + 1)])
+
+
+def table(result, nbins=6, key="ratios"):
+    """The ratios (or with ``key`` "lattice" the lattice theory's) of the first
+    nbins bins as a markdown table (rows: z)."""
     kf = 2 * math.pi / result["box"]
+    nbins = min(nbins, len(result[key][0]))
     head = "| z | " + " | ".join(f"k = {k / kf:.2f} k_f ({m:.0f} modes)" for k, m in
                                  zip(result["k"][:nbins], result["modes"][:nbins])) + " |"
     lines = [head, "| --- " * (nbins + 1) + "|"]
-    for z, row in zip(result["z"], result["ratios"]):
+    for z, row in zip(result["z"], result[key]):
         lines.append(f"| {z:g} | " + " | ".join(f"{r:.4f}" for r in row[:nbins]) + " |")
     return "\n".join(lines)
 
@@ -138,12 +244,20 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--lpt", type=int, default=2, choices=(1, 2))
     parser.add_argument("--dlna", type=float, default=0.02, help="largest step in ln a")
+    parser.add_argument("--sigma8", type=float, default=Cosmology.sigma8,
+                        help="amplitude of the spectrum (e.g. 0.01: every mode linear to z = 0)")
+    parser.add_argument("--lattice", action="store_true",
+                        help="also the linear theory of the particle lattice (its measured dynamical matrix)")
     parser.add_argument("--np", type=int, default=1, help="MPI ranks")
     parser.add_argument("--out", default="out/linear_growth")
     args = parser.parse_args(argv)
     result = run_linear_growth(args.out, n=args.n, box=args.box, z_begin=args.z_begin, outputs=args.z,
-                               seed=args.seed, lpt_order=args.lpt, nprocs=args.np, dlna=args.dlna)
+                               seed=args.seed, lpt_order=args.lpt, nprocs=args.np, dlna=args.dlna,
+                               cosmology=Cosmology(sigma8=args.sigma8), lattice=args.lattice)
     print(table(result))
+    if args.lattice:
+        print("linear theory on the particle lattice:")
+        print(table(result, key="lattice"))
     print(f"wall time {result['wall']:.1f} s; {os.path.join(args.out, 'linear_growth.json')}")
     return 0
 

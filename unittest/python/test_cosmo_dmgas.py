@@ -287,3 +287,53 @@ def test_dmgas_example_prints_its_expected_numbers(tmp_path):
     values = {"gas": (float(words[6]), float(words[8])), "dm": (float(words[10]), float(words[12]))}
     for measured, theory in values.values():
         assert measured == pytest.approx(theory, rel=0.015)
+
+
+def test_lattice_growth_converges_to_the_continuum_as_the_spacing_squared(tmp_path):
+    """The dynamical matrix M(k) of the dark-matter lattice under grav/long + PPPM (the
+    force per unit displacement of a plane wave, over 4 pi G rho_mean m; k k / k^2 in a
+    continuum), measured from LAMMPS' forces on an 8^3 and a 16^3 lattice in the same
+    300 Mpc box. It depends on k times the spacing only (softening, cutoff and mesh
+    scale with the spacing): M at 2 k_f on 16^3 is M at k_f on 8^3 (measured to 2e-5).
+    Its departure from the continuum is (k spacing)^2: the longitudinal eigenvalue
+    minus 1 at 2 k_f is 3.87, 3.93 and 3.78 times that at k_f along [100], [110], [111]
+    (+0.0039, -0.0138, -0.0311 at k_f on 16^3; 4 minus the (k spacing)^4 term), the
+    transverse ones 3.84, 3.96, 3.81 times: at a fixed physical k the lattice's error
+    in the growth falls as n^-2."""
+    from sphdi import linear_growth
+
+    m8 = linear_growth.lattice_dynamical_matrix(str(tmp_path / "n8"), 8)
+    m16 = linear_growth.lattice_dynamical_matrix(str(tmp_path / "n16"), 16)
+    for direction in ((1, 0, 0), (1, 1, 0), (1, 1, 1)):
+        kv = np.array(direction)
+        assert np.max(np.abs(m16[(...,) + tuple(kv)].imag)) < 1e-4    # real: the lattice has inversion symmetry
+        np.testing.assert_allclose(m16[(...,) + tuple(2 * kv)].real, m8[(...,) + tuple(kv)].real, atol=2e-4)
+        khat = kv / np.linalg.norm(kv)
+        near, far = (m16[(...,) + tuple(s * kv)].real for s in (1, 2))
+        for matrix in (near, far):     # the longitudinal direction is an eigenvector on these axes
+            np.testing.assert_allclose(matrix @ khat, (khat @ matrix @ khat) * khat, atol=1e-4)
+        deviation = [khat @ m @ khat - 1.0 for m in (near, far)]
+        assert 0.001 < abs(deviation[0]) < 0.05, direction
+        assert deviation[1] / deviation[0] == pytest.approx(4.0, rel=0.1), direction
+        transverse = [np.trace(m) - khat @ m @ khat for m in (near, far)]
+        assert transverse[1] / transverse[0] == pytest.approx(4.0, rel=0.1), direction
+
+
+def test_linear_growth_is_that_of_the_particle_lattice(tmp_path):
+    """The deficit of the growth is the lattice's, not the integrator's: a 16^3
+    dark-matter box with sigma8 = 0.01 (every mode linear to z = 0), z = 49 to 0, against
+    the linear theory of the same lattice (each mode grown with the eigenvalues of its
+    measured dynamical matrix, sphdi.linear_growth.lattice_growth_ratios). Measured:
+    the first four bins are 2.0, 8.2, 15 and 24 % below D^2 at z = 0 and agree with the
+    lattice theory to 0.25 % (at every output); a kick factor or gravity 1 % off would
+    move them by about 2.5 % at z = 0 (the continuum growth would miss them by up to 24 %)."""
+    from sphdi import linear_growth
+    from sphdi.cosmology import Cosmology
+
+    result = linear_growth.run_linear_growth(str(tmp_path), n=16, outputs=(9.0, 1.0, 0.0), dlna=0.05,
+                                             cosmology=Cosmology(sigma8=0.01), lattice=True)
+    measured = np.array(result["ratios"])[:, :4]
+    theory = np.array(result["lattice"])[:, :4]
+    np.testing.assert_allclose(measured, theory, rtol=5e-3)
+    assert theory[-1, 0] < 0.99 and theory[-1, 3] < 0.8      # the lattice effect is far above the tolerance
+    assert np.all(np.diff(theory[-1]) < 0)                    # and grows with k
