@@ -242,9 +242,11 @@ def zeldovich_ics(box, n, redshift, cosmology=None, gas=True, dark_matter=True, 
 
 
 def pancake(n=64, cross_section=4, box=64.0, z_initial=100.0, z_caustic=1.0, temperature=100.0, h=1.0,
-            mu=1.22, gamma=5.0 / 3.0):
-    """The Zel'dovich pancake: gas only (Einstein-de Sitter, Omega_b = Omega_m = 1),
-    one plane wave along x whose caustic forms at ``z_caustic``, at ``z_initial``.
+            mu=1.22, gamma=5.0 / 3.0, baryon_fraction=1.0):
+    """The Zel'dovich pancake: one plane wave along x whose caustic forms at
+    ``z_caustic``, at ``z_initial``, in an Einstein-de Sitter universe whose matter
+    is gas only (``baryon_fraction`` 1, Omega_b = Omega_m = 1) or gas and dark
+    matter (``baryon_fraction`` < 1, the gas carrying that fraction of the mass).
 
     ``n`` particles along x on a simple-cubic lattice (spacing box / n) and
     ``cross_section`` x ``cross_section`` rows across: a periodic box of
@@ -257,32 +259,51 @@ def pancake(n=64, cross_section=4, box=64.0, z_initial=100.0, z_caustic=1.0, tem
     the mean density (T proportional to rho^(gamma-1)), so its entropy is uniform
     until a shock raises it.
 
-    Scene conventions as :func:`zeldovich_ics` (u physical, rho comoving); meta
-    holds the Lagrangian coordinates q, the wavenumber, the scale factors and the
-    cosmology for the exact solution."""
+    With dark matter, its particles (type 2) sit on the same lattice shifted by
+    half a spacing along every axis (gas at the centres of the dark-matter cells)
+    and carry the same plane-wave displacement and velocity at their own Lagrangian
+    coordinate: before the caustic both species follow the Zel'dovich solution (the
+    cold gas's pressure is negligible), the gas at its own mean density.
+
+    Scene conventions as :func:`zeldovich_ics` (u physical, rho comoving, gas
+    first); meta holds the Lagrangian coordinates q of every particle, the
+    wavenumber, the scale factors and the cosmology for the exact solution."""
     if n < 8 or n % 2 or cross_section < 1:
         raise ValueError(f"pancake needs an even n >= 8 and cross_section >= 1, got n = {n}, "
                          f"cross_section = {cross_section}")
-    cosmology = Cosmology.einstein_de_sitter(h=h, Omega_b=1.0)
+    if not 0.0 < baryon_fraction <= 1.0:
+        raise ValueError(f"pancake needs 0 < baryon_fraction <= 1, got {baryon_fraction}")
+    cosmology = Cosmology.einstein_de_sitter(h=h, Omega_b=baryon_fraction)
     spacing = box / n
     a_i, a_c = 1.0 / (1.0 + z_initial), 1.0 / (1.0 + z_caustic)
     k = 2.0 * np.pi / box
-    q = (np.indices((n, cross_section, cross_section)).reshape(3, -1).T + 0.5) * spacing
+    lattice = np.indices((n, cross_section, cross_section)).reshape(3, -1).T * spacing
+    species = [(1, lattice + 0.5 * spacing, baryon_fraction)]
+    if baryon_fraction < 1.0:
+        species.append((2, lattice, 1.0 - baryon_fraction))
     centre = 0.5 * box
-    x_wave, v_wave, overdensity = zeldovich_plane_wave(q[:, 0] - centre, a_i, a_c, k, cosmology)
-    x = q.copy()
-    x[:, 0] = np.mod(x_wave + centre, box)
-    v = np.zeros_like(q)
-    v[:, 0] = v_wave
-    n_total = len(q)
-    mass = cosmology.mean_matter_density * box * (cross_section * spacing) ** 2 / n_total
+    cell_mass = cosmology.mean_matter_density * spacing ** 3
     u_mean = units.internal_energy_from_temperature(temperature, mu, gamma)
+    x, v, mass, u, rho, ptype = [], [], [], [], [], []
+    for t, q, fraction in species:
+        x_wave, v_wave, overdensity = zeldovich_plane_wave(q[:, 0] - centre, a_i, a_c, k, cosmology)
+        x.append(q.copy())
+        x[-1][:, 0] = np.mod(x_wave + centre, box)
+        v.append(np.zeros_like(q))
+        v[-1][:, 0] = v_wave
+        mass.append(np.full(len(q), fraction * cell_mass))
+        gas = t == 1
+        u.append(u_mean * overdensity ** (gamma - 1.0) if gas else np.zeros(len(q)))
+        rho.append(fraction * cosmology.mean_matter_density * overdensity if gas else np.zeros(len(q)))
+        ptype.append(np.full(len(q), t))
+    types = {"gas": 1, "dark_matter": 2} if baryon_fraction < 1.0 else {"gas": 1}
     meta = {"name": "pancake", "cosmology": cosmology, "scale_factor": a_i, "redshift": z_initial,
-            "caustic_scale_factor": a_c, "wavenumber": k, "centre": centre, "q": q[:, 0],
+            "caustic_scale_factor": a_c, "wavenumber": k, "centre": centre,
+            "q": np.concatenate([q[:, 0] for _, q, _ in species]),
             "temperature": temperature, "mu": mu, "n": n, "cross_section": cross_section, "spacing": spacing,
-            "box_size": box, "types": {"gas": 1}}
-    return Scene(x=x, v=v, mass=np.full(n_total, mass), u=u_mean * overdensity ** (gamma - 1.0),
-                 rho=cosmology.mean_matter_density * overdensity, type=np.ones(n_total, int),
+            "box_size": box, "types": types, "baryon_fraction": baryon_fraction}
+    return Scene(x=np.concatenate(x), v=np.concatenate(v), mass=np.concatenate(mass), u=np.concatenate(u),
+                 rho=np.concatenate(rho), type=np.concatenate(ptype),
                  box=((0.0, box), (0.0, cross_section * spacing), (0.0, cross_section * spacing)),
                  dimension=3, periodic=(True, True, True), gamma=gamma, meta=meta)
 

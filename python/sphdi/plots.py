@@ -277,17 +277,19 @@ def pancake_profiles(profiles, path):
     fig, axes = plt.subplots(3, len(redshifts), figsize=(4.2 * len(redshifts), 9.5), squeeze=False)
     for formulation, (scene, frames) in profiles.items():
         meta = scene.meta
-        box, centre, rho_mean = meta["box_size"], meta["centre"], meta["cosmology"].mean_matter_density
+        cosmology = meta["cosmology"]
+        box, centre = meta["box_size"], meta["centre"]
+        rho_mean = cosmology.mean_matter_density * cosmology.Omega_b / cosmology.Omega_m   # of the gas
         for col, z in enumerate(redshifts):
-            frame, a = frames[z], 1.0 / (1.0 + z)
+            frame, a = pancake.gas_frame(scene, frames[z]), 1.0 / (1.0 + z)
             r = np.mod(frame["x"] - centre + 0.5 * box, box) - 0.5 * box
             style = dict(s=4, color=COLORS[formulation], label=LABELS[formulation], alpha=0.6, lw=0)
             axes[0, col].scatter(r, frame["rho"] / rho_mean, **style)
             axes[1, col].scatter(r, frame["vx"], **style)
             axes[2, col].scatter(r, pancake.temperature(scene, frame), **style)
             if a < meta["caustic_scale_factor"] and formulation == next(iter(profiles)):
-                ex = pancake.exact(scene, a)
-                order = np.argsort(meta["q"])
+                ex = pancake.gas_frame(scene, pancake.exact(scene, a))
+                order = np.argsort(pancake.gas_frame(scene, {"q": meta["q"]})["q"])
                 xr = np.mod(ex["x"][order] - centre + 0.5 * box, box) - 0.5 * box
                 for row, key, scale in ((0, "rho", 1.0 / rho_mean), (1, "v", 1.0), (2, "temperature", 1.0)):
                     axes[row, col].plot(xr, ex[key][order] * scale, "k-", lw=1, zorder=3, label="Zel'dovich (exact)")

@@ -155,3 +155,62 @@ def test_one_and_two_ranks_agree_before_the_caustic(run, scene, tmp_path):
     np.testing.assert_allclose(other["vx"], one["vx"], rtol=0, atol=1e-12 * np.max(np.abs(one["vx"])))
     np.testing.assert_allclose(other["u"], one["u"], rtol=1e-12)
     np.testing.assert_allclose(other["rho"], one["rho"], rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def dm_scene():
+    return cosmo_scenes.pancake(n=64, cross_section=4, baryon_fraction=pancake.DARK_MATTER_BARYON_FRACTION)
+
+
+def test_dark_matter_scene_is_the_same_wave_on_the_offset_lattice(dm_scene):
+    """With dark matter: 0.16 of the mass in the gas (type 1), the dark matter (type 2) on
+    the lattice shifted by half a spacing along every axis, both at the exact Zel'dovich
+    displacement and velocity of their own Lagrangian coordinate, the gas density that
+    of the gas's mean density."""
+    meta, scene = dm_scene.meta, dm_scene
+    gas, dm = scene.type == 1, scene.type == 2
+    assert gas.sum() == dm.sum() == 64 * 16 and meta["types"] == {"gas": 1, "dark_matter": 2}
+    cosmology = meta["cosmology"]
+    assert cosmology.Omega_m == 1.0 and cosmology.Omega_b == pytest.approx(0.16, rel=1e-14)
+    volume = 64.0 * 4.0 * 4.0
+    assert scene.mass[gas].sum() / volume == pytest.approx(0.16 * cosmology.critical_density, rel=1e-13)
+    assert scene.mass.sum() / volume == pytest.approx(cosmology.critical_density, rel=1e-13)
+    np.testing.assert_allclose(np.mod(meta["q"][gas] - meta["q"][dm], 1.0), 0.5, atol=1e-12)
+    np.testing.assert_allclose(np.mod(scene.x[gas, 1:] - scene.x[dm, 1:], 1.0), 0.5, atol=1e-12)
+    x, v, overdensity = zeldovich_plane_wave(meta["q"] - 32.0, meta["scale_factor"], 0.5, 2 * np.pi / 64.0,
+                                             cosmology)
+    np.testing.assert_allclose(scene.x[:, 0], np.mod(x + 32.0, 64.0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(scene.v[:, 0], v, rtol=1e-14)
+    np.testing.assert_allclose(scene.rho[gas], 0.16 * cosmology.critical_density * overdensity[gas], rtol=1e-13)
+    assert np.all(scene.u[dm] == 0.0) and np.all(scene.u[gas] > 0.0)
+
+
+@pytest.mark.parametrize("formulation", ["disph", "ssph"])
+def test_with_dark_matter_both_species_follow_zeldovich(dm_scene, formulation, tmp_path):
+    """Gas and dark matter (baryon fraction 0.16) before the caustic, n = 64, the
+    driver's defaults (softening 0.1 spacings). Measured at z = 3: gas density L1
+    0.42 % (DISPH) / 0.25 % (SSPH), max 1.2 / 0.78 %, velocity L1 6.3e-4 of the
+    amplitude, dark-matter positions within 0.0034 Mpc/h and velocities 2.5e-4 (L1);
+    at z = 1.5 SSPH's gas density L1 1.64 % everywhere (the 2 % target; DISPH k = 1 is off
+    in the viscously heated centre, as without dark matter: 1.0 % where the gas still
+    expands), the dark matter within 0.0073 Mpc/h and 1.3e-3 (L1)."""
+    frames, paths, _ = pancake.run(dm_scene, formulation, str(tmp_path), (3.0, 1.5))
+    assert all(p.rsplit("/", 1)[-1].startswith("pancake_dm_") for p in paths)
+    metrics = pancake.measure(dm_scene, frames)
+    early, late = metrics[3.0], metrics[1.5]
+    assert early["x_max"] < 0.02 and early["dm_x_max"] < 0.01
+    assert early["rho_l1"] < 0.008 and early["rho_max"] < 0.025
+    assert early["v_l1"] < 1.5e-3 and early["dm_v_l1"] < 5e-4
+    assert early["T_l1"] < 0.004
+    assert late["x_max"] < 0.03 and late["dm_x_max"] < 0.015 and late["dm_v_l1"] < 3e-3
+    assert late["rho_l1_expanding"] < 0.02
+    if formulation == "ssph":
+        assert late["rho_l1"] < 0.02                  # the 2 % target everywhere
+    sw = pytest.importorskip("swiftsimio")
+    data, frame = sw.load(paths[0]), frames[3.0]
+    dm = frame["type"] == 2
+    np.testing.assert_array_equal(data.dark_matter.particle_ids.to_value("").astype(int), frame["id"][dm])
+    np.testing.assert_allclose(data.dark_matter.coordinates.to_value("Mpc")[:, 0], np.mod(frame["x"][dm], 64.0),
+                               rtol=1e-12)
+    np.testing.assert_allclose(data.dark_matter.masses.to_value("Msun"), 1e10 * dm_scene.mass[dm_scene.type == 2],
+                               rtol=1e-6)
