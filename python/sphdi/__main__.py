@@ -45,18 +45,20 @@
         as PREFIX.data (LAMMPS), PREFIX.hdf5 (SWIFT layout) and PREFIX.gadget.hdf5
         (GADGET IC layout); see doc/snapshots.md.
 
-    python -m sphdi linear-growth [--n 64] [--box L] [--z Z ...] [--out DIR]
+    python -m sphdi linear-growth [--n 64] [--box L] [--z Z ...] [--sigma8 S] [--lattice] [--out DIR]
         A dark-matter-only box from 2LPT ICs (fix disph/cosmo + grav/long + PPPM):
-        P(k, a) / (P(k, a_i) (D(a)/D(a_i))^2) per k bin and redshift (doc/cosmology.md).
+        P(k, a) / (P(k, a_i) (D(a)/D(a_i))^2) per k bin and redshift, and with --lattice
+        what linear theory gives on the particle lattice (doc/cosmology.md).
 
     python -m sphdi snapshot DUMP [DUMP ...] --ics PREFIX.hdf5 -o NAME
         LAMMPS dump frames of a cosmological run -> SWIFT-layout HDF5 snapshots.
 
     python -m sphdi pancake [--n 32 64 128] [--out DIR] [--figure PNG] [--formulation disph ssph ...]
+                            [--dark-matter]
         The Zel'dovich pancake (Einstein-de Sitter, 64 Mpc/h, caustic at z = 1) through
-        LAMMPS with self-gravity: errors against the Zel'dovich solution at z = 3 and
-        1.5, shock and central entropy at z = 0, SWIFT-layout snapshots pancake_*.hdf5;
-        see doc/cosmology.md.
+        LAMMPS with self-gravity, gas only or (--dark-matter) gas and dark matter:
+        errors against the Zel'dovich solution at z = 3 and 1.5, shock and central
+        entropy at z = 0, SWIFT-layout snapshots pancake_*.hdf5; see doc/cosmology.md.
 
     python -m sphdi ics-to-data FILE.hdf5 -o FILE.data [--length-unit kpc ...]
         SWIFT or GADGET HDF5 initial conditions -> LAMMPS data file.
