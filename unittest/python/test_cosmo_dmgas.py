@@ -7,7 +7,9 @@ Gas (type 1) on a simple cubic grid offset by half a cell from the dark-matter g
 stays uniform and the gas cools on the adiabat to round-off, on 1 and 2 MPI ranks; the
 gas feels the gravity of the dark matter with the amplitude of two-fluid linear theory;
 inputs that would put dark matter into the SPH sums stop with errors naming the type
-and the group."""
+and the group; a dark-matter box grows as linear theory, that of the continuum for the
+largest modes and that of its particle lattice (which converges to the continuum as
+the spacing squared) for every linear mode."""
 import math
 
 import numpy as np
