@@ -142,7 +142,9 @@ def lattice_dynamical_matrix(out, n, box=DEFAULT_BOX, cosmology=None, amplitude=
     along one axis; by linearity and the lattice's inversion symmetry the Fourier
     modes of the forces are f_a(k) = m 4 pi G rho_mean M_ab(k) u_b(k) for every k.
     Returns a complex (3, 3, n, n, n) array over numpy's fftn layout (real up to
-    the round-off of the forces; M = k k / k^2 for a continuum)."""
+    the round-off and the second-order terms of the forces, about 1e-5 at the
+    smallest k, more where the random u_b(k) happens to be small; M = k k / k^2 for a
+    continuum)."""
     cosmology = cosmology or Cosmology()
     rng = np.random.default_rng(seed)
     lattice = cosmo_scenes.zeldovich_ics(box, n, DEFAULT_Z_BEGIN, cosmology, gas=False, lpt_order=1,
