@@ -302,5 +302,8 @@ def pancake_profiles(profiles, path):
     axes[1, 0].set_ylabel("peculiar v_x (km/s)")
     axes[2, 0].set_ylabel("T (K)")
     axes[0, 0].legend(fontsize=7, markerscale=3)
-    fig.suptitle("Zel'dovich pancake (Einstein-de Sitter, 64 Mpc/h, z_c = 1, T_i = 100 K)")
+    scene = next(iter(profiles.values()))[0]
+    matter = (f", gas (baryon fraction {scene.meta['baryon_fraction']:g}) and dark matter"
+              if "dark_matter" in scene.meta["types"] else "")
+    fig.suptitle(f"Zel'dovich pancake (Einstein-de Sitter, 64 Mpc/h, z_c = 1, T_i = 100 K{matter})")
     return _save(fig, path)
