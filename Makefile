@@ -9,7 +9,7 @@ JOBS   ?= 2
 PLUGIN_SOURCES := $(wildcard src/SPH-DI/*.cpp src/SPH-DI/*.h potentials/*) CMakeLists.txt cmake/SPHDILammps.cmake pyproject.toml
 GTEST_CONFIG := /usr/lib/x86_64-linux-gnu/cmake/GTest/GTestConfig.cmake
 
-.PHONY: all venv plugin demo test test-cpp test-python validate bench clean distclean
+.PHONY: all venv plugin demo test test-cpp test-python validate bench clean distclean FORCE
 
 all: plugin
 
@@ -22,8 +22,14 @@ $(VENV)/.deps: requirements.txt
 
 venv: $(VENV)/.deps
 
-# the plugin, built by scikit-build-core into the sphdi package (editable install)
-$(VENV)/.plugin: $(VENV)/.deps $(PLUGIN_SOURCES)
+# the plugin, built by scikit-build-core into the sphdi package (editable install);
+# the install maps the package's files by name, so it is redone when the list of
+# files changes (a module added, moved or removed), not when one is edited
+PACKAGE_FILES := $(sort $(shell find python/sphdi -name '*.py' -o -name 'in.glass'))
+$(VENV)/.package-files: FORCE | $(VENV)/.deps
+	@echo '$(PACKAGE_FILES)' | cmp -s - $@ || echo '$(PACKAGE_FILES)' > $@
+
+$(VENV)/.plugin: $(VENV)/.deps $(PLUGIN_SOURCES) $(VENV)/.package-files
 	flock $(VENV)/.build.lock $(PY) -m pip install --quiet --no-build-isolation --no-deps -e .
 	touch $@
 

@@ -25,7 +25,7 @@ import sys
 import numpy as np
 
 import sphdi
-from sphdi import analysis, lammps_data, run, scenes
+from sphdi import analysis, lammps_data, run, scenes, sph
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output")
@@ -82,8 +82,7 @@ def bench_options(scene, scheme, nngb, steps):
     """The run a user makes (fix disph/dt, a snapshot about every DUMP_EVERY_STEPS
     steps), cut to ``steps`` steps, with fix disph/h's timers in the thermo row.
     Returns the output times and the Options."""
-    h_dense = 0.5 * (nngb / ((4 * np.pi / 3 if scene.dimension == 3 else np.pi)
-                             * np.max(scene.rho / scene.mass))) ** (1 / scene.dimension)
+    h_dense = sph.smoothing_length(np.max(scene.rho / scene.mass), scene.dimension, nngb)
     c = np.sqrt(scene.gamma * (scene.gamma - 1) * scene.u).max()
     dt = 0.3 * 2 * h_dense / (2 * c)     # fix disph/dt's first step at rest
     interval = float(f"{DUMP_EVERY_STEPS * dt:.2g}")
@@ -138,13 +137,9 @@ def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None):
     if not os.path.exists(data):
         lammps_data.write_data(data, scene)
     times, options = bench_options(scene, scheme, nngb, steps)
-    with open(os.path.join(workdir, "in.bench"), "w") as fh:
-        fh.write(run.input_script(scene, scheme, times, "scene.data", options))
-    for name in os.listdir(workdir):
-        if name.startswith("dump."):
-            os.remove(os.path.join(workdir, name))
     # every run in a fresh process: no state carried between instances
-    run.execute("in.bench", workdir, nprocs, executable=variant.executable, env=variant.env)
+    run.run_script(run.input_script(scene, scheme, times, "scene.data", options), workdir, "in.bench",
+                   nprocs=nprocs, executable=variant.executable, env=variant.env).check(workdir)
     with open(os.path.join(workdir, "log.lammps")) as fh:
         loop, cpu, split, builds, iterations = parse_timing(fh.read(), steps)
     return dict(loop=loop, cpu=cpu, split=split, builds=builds, iterations=iterations)

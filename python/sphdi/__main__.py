@@ -356,9 +356,11 @@ def main(argv=None):
     from . import validate
 
     if args.command == "validate":
-        validate.REUSE = args.reuse
+        from .run import RunCache
+
         validate.run_validation(args.test, ns=args.n, out=args.out, nprocs=args.np, lattice_kind=args.lattice,
-                                options=_options(args), publish_to=args.publish)
+                                options=_options(args), publish_to=args.publish,
+                                cache=RunCache() if args.reuse else None)
     elif args.command == "demo":
         validate.demo(out=args.out, n=args.n or validate.DEMO_SOD_N, nprocs=args.np, lattice_kind=args.lattice,
                       options=_options(args))

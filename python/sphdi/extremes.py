@@ -7,7 +7,7 @@
 vacuum, resolution, long, timestep, scale; ``--merge`` keeps the other tests'
 records of OUT/records.json (or, without that file, of the page's table),
 ``--rewrite`` only rewrites the page from OUT/records.json.
-The scenes are those of :mod:`sphdi.extreme_scenes`; each case is a LAMMPS input
+The scenes are those of :mod:`sphdi.scenes.extreme`; each case is a LAMMPS input
 written by :func:`sphdi.run.input_script` (plus the extra dump columns, fix
 disph/h and pair keywords of :func:`case_script`) and run by the venv's ``lmp``
 in its own process (:func:`run_case`), so that a LAMMPS error ends that case only
@@ -21,13 +21,12 @@ import dataclasses
 import json
 import os
 import re
-import subprocess
 import sys
-import time
 
 import numpy as np
 
-from . import lammps_data, run
+from . import lammps_data, run, scenes, sph
+from .exact import noh
 
 COLUMNS = "id type x y z vx vy vz c_rho c_e"
 FIX_H_STATS = "fix hstats all ave/time 1 1 1 f_h[10] f_h[11] f_h[12] file fix_h.txt format \" %.10g\""
@@ -50,10 +49,6 @@ class Case:
     workdir: str
     returncode: int
     fix_h: dict = None    # per step: clamped (now, run total) and max 1/(n dV) of fix disph/h
-
-
-def lmp_binary():
-    return os.path.join(os.path.dirname(sys.executable), "lmp")
 
 
 def case_script(scene, scheme, times, options=None, fix_h_extra="", timestep=None, dtmax=None,
@@ -84,13 +79,12 @@ def case_script(scene, scheme, times, options=None, fix_h_extra="", timestep=Non
 
 
 def run_case(scene, scheme, times, workdir, options=None, fix_h_extra="", timestep=None,
-             dtmax=None, timeout=3600, nprocs=1, pair_extra=""):
+             dtmax=None, timeout=3600, nprocs=1, pair_extra="", cache=None):
     """Run ``scene`` through the venv's ``lmp`` (a separate process, so a LAMMPS
-    error ends only that run) and read back what it wrote."""
-    os.makedirs(workdir, exist_ok=True)
-    lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
+    error ends only that run) and read back what it wrote; ``cache``: a
+    :class:`sphdi.run.RunCache` of finished runs to read back instead."""
     script = case_script(scene, scheme, times, options, fix_h_extra, timestep, dtmax, pair_extra)
-    return _execute(script, workdir, nprocs, timeout, times)
+    return _launch(scene, script, workdir, nprocs, timeout, times, cache)
 
 
 def finite(snapshot, keys=("x", "y", "z", "vx", "vy", "vz", "c_rho", "c_e")):
@@ -122,16 +116,16 @@ def kernel_density(snapshot, scene):
     size = np.array([b[1] - b[0] for b in scene.box[:dim]])
     pos = np.mod(positions(snapshot, dim) - lo, size)
     pos[pos >= size] = 0.0
-    mass = run._mass_by_type(scene)[snapshot["type"].astype(int)]
+    mass = run.mass_by_type(scene)[snapshot["type"].astype(int)]
     h = snapshot["c_st[1]"]
     tree = cKDTree(pos, boxsize=size)
-    sigma = 1.0 / np.pi if dim == 3 else 10.0 / (7.0 * np.pi)
+    sigma = sph.cubic_sigma(dim)
     rho = np.empty(len(pos))
     for i, nb in enumerate(tree.query_ball_point(pos, 2.0 * h)):
         d = pos[nb] - pos[i]
         d -= size * np.round(d / size)
         s = np.linalg.norm(d, axis=1) / h[i]
-        w = np.where(s < 1.0, 1.0 - 1.5 * s**2 + 0.75 * s**3, np.where(s < 2.0, 0.25 * (2.0 - s) ** 3, 0.0))
+        w = sph.cubic_w(s)
         rho[i] = sigma / h[i] ** dim * np.sum(mass[nb] * w)
     return rho
 
@@ -141,7 +135,7 @@ def conditioning(snapshot, scene):
     the scheme's volume element dV_i = m_i/rho_i (1 for equal-mass SSPH; DISPH
     departs from 1 at contacts, by up to ~2 at ratio 10-100, and by decades where
     cold particles sit next to hot ones).  Returns max kappa."""
-    mass = run._mass_by_type(scene)[snapshot["type"].astype(int)]
+    mass = run.mass_by_type(scene)[snapshot["type"].astype(int)]
     return float(np.max(snapshot["c_rho"] / (mass * snapshot["c_st[2]"])))
 
 
@@ -231,14 +225,14 @@ CONTACT_SCHEMES = (("ssph", ""), ("disph", ""))
 # ---------------------------------------------------------------------------
 
 
-def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None):
-    from . import extreme_scenes, sedov
+def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None, cache=None):
+    from .exact import sedov
 
-    scene = extreme_scenes.sedov(n=n, dimension=dimension)
+    scene = scenes.sedov(n=n, dimension=dimension)
     t_end = float(sedov.shock_time(r_final, dimension=dimension, gamma=scene.gamma))
     label = scheme_label(scheme, pair_extra)
     workdir = os.path.join(out, "runs", f"sedov{dimension}d_n{n}_{label.replace(' ', '_')}")
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hmax 0.15", pair_extra=pair_extra)
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hmax 0.15", pair_extra=pair_extra, cache=cache)
     param = f"{dimension}-D, P ratio {scene.meta['pressure_ratio']:.1e}"
     bad, why = _failed(case)
     if bad:
@@ -281,7 +275,7 @@ def plot_sedov(entries, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import sedov
+    from .exact import sedov
 
     dims = sorted({e[1] for e in entries})
     labels = []
@@ -324,13 +318,12 @@ def plot_sedov(entries, path):
 # ---------------------------------------------------------------------------
 
 
-def noh_case(dimension, n, scheme, pair_extra, out, t_end=0.6, figures=None):
-    from . import extreme_scenes
+def noh_case(dimension, n, scheme, pair_extra, out, t_end=0.6, figures=None, cache=None):
 
-    scene = extreme_scenes.noh(n=n, dimension=dimension)
+    scene = scenes.noh(n=n, dimension=dimension)
     label = scheme_label(scheme, pair_extra)
     workdir = os.path.join(out, "runs", f"noh{dimension}d_n{n}_{label.replace(' ', '_')}")
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 2", pair_extra=pair_extra)
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 2", pair_extra=pair_extra, cache=cache)
     param = f"{dimension}-D, t = {t_end:g}"
     bad, why = _failed(case)
     if bad:
@@ -348,7 +341,7 @@ def noh_case(dimension, n, scheme, pair_extra, out, t_end=0.6, figures=None):
     wall_u = float(np.median(u[centre]) / (0.5 * scene.meta["v0"] ** 2) - 1.0)
     wall_rho = float(np.median(rho_int[centre]) / rho_post - 1.0)
     pre = (r > 1.3 * rs) & (r < 2.0 * rs)
-    pre_exact = extreme_scenes.noh_exact(r[pre], t, scene.meta)["rho"]
+    pre_exact = noh.profile(r[pre], t, scene.meta)["rho"]
     pre_err = float(np.median(rho_int[pre] / pre_exact) - 1.0)
     u_pre = float(np.median(u[pre]))
     numbers = {"post-shock rho/rho_post-1": dens, "centre rho err": wall_rho, "centre u err (wall heating)": wall_u,
@@ -370,13 +363,12 @@ def plot_noh(entries, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import extreme_scenes
 
     fig, axes = plt.subplots(2, len(entries), figsize=(3.6 * len(entries), 5.6), squeeze=False)
     for k, (_, dim, label, r, rho, u, t, scene) in enumerate(entries):
         grid = np.linspace(1e-3, 0.6, 500)
         axes[0, k].plot(r, rho, ",", color="0.5", rasterized=True)
-        axes[0, k].plot(grid, extreme_scenes.noh_exact(grid, t, scene.meta)["rho"], "k-", lw=0.8)
+        axes[0, k].plot(grid, noh.profile(grid, t, scene.meta)["rho"], "k-", lw=0.8)
         axes[0, k].set_xlim(0, 0.6)
         axes[0, k].set_title(f"{dim}-D {label}, N = {scene.n}", fontsize=9)
         axes[1, k].plot(r, u, ",", color="0.5", rasterized=True)
@@ -395,20 +387,20 @@ def plot_noh(entries, path):
 # ---------------------------------------------------------------------------
 
 
-def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None):
+def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=None, cache=None):
     """The blip: max |P/P0 - 1| at t = 0 on the unperturbed lattice; the dynamics
     (shape, velocities, time step) from the lattice jittered by ``jitter``
     spacings, run to ``t_end``."""
-    from . import analysis, extreme_scenes
+    from . import analysis
 
     workdir = os.path.join(out, "runs", f"square_{mode}{ratio:g}_n{n}_{scheme}")
     # SSPH with unequal masses needs a larger h at the interface than at the start
-    still = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode)
-    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3")
+    still = scenes.square_contrast(n=n, density_ratio=ratio, mode=mode)
+    probe = run_steps(still, scheme, 0, workdir + "_t0", fix_h_extra="hgrow 3", cache=cache)
     p0 = still.meta["pressure"]
     blip0 = float(np.max(np.abs(probe.snapshots[0]["c_st[3]"] / p0 - 1.0))) if probe.snapshots else float("nan")
-    scene = extreme_scenes.square_contrast(n=n, density_ratio=ratio, mode=mode, jitter=jitter, seed=1)
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3")
+    scene = scenes.square_contrast(n=n, density_ratio=ratio, mode=mode, jitter=jitter, seed=1)
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 3", cache=cache)
     param = f"ratio {ratio:g} ({'equal spacing, heavy' if mode == 'mass' else 'equal mass, dense'})"
     dt = case.thermo.get("dt", np.array([np.nan])) if case.thermo else np.array([np.nan])
     bad, why = _failed(case)
@@ -470,15 +462,14 @@ def plot_contact(entries, path):
 
 
 def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag="hmax 0.3",
-              figures=None, length=3.0):
+              figures=None, length=3.0, cache=None):
     """Ball of gas expanding into vacuum in the periodic box of side ``length``
     (it must hold the vacuum front bound R0 + 2 c0 t/(gamma-1) and a support);
     with ``overflow clamp`` the particles held at the h limit are counted."""
-    from . import extreme_scenes
 
-    scene = extreme_scenes.blob(n=n, dimension=dimension, length=length)
+    scene = scenes.blob(n=n, dimension=dimension, length=length)
     workdir = os.path.join(out, "runs", f"blob{dimension}d_n{n}_{scheme}_{tag.replace(' ', '_').replace(',', '')}")
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra=fix_h_extra)
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra=fix_h_extra, cache=cache)
     param = f"{dimension}-D, fix disph/h {tag}"
     bad, why = _failed(case)
     if bad:
@@ -487,8 +478,7 @@ def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag=
     t = float(case.thermo["time"][-1])
     r = radius(s1, dimension)
     front = scene.meta["radius"] + scene.meta["front_speed"] * t
-    # edge of the initial state: the volume element of the scheme against the kernel density
-    rho_k0 = kernel_density(s0, scene)
+    # the outer layer of the initial state (the kernel sums miss neighbors there)
     r0 = radius(s0, dimension)
     edge0 = r0 > scene.meta["radius"] - 1.0 / n
     p = s1["c_st[3]"]
@@ -508,7 +498,7 @@ def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag=
         numbers.update({"clamped (max)": int(case.fix_h["clamped"].max()), "clamped (end)": clamped_end,
                         "max 1/(n dV) (run)": float(case.fix_h["kappa"].max())})
     # a gas whose particles have lost most of their neighbors is no longer resolved
-    nngb = run._nngb(scene, run.Options())
+    nngb = sph.default_nngb(scene.dimension)
     resolved = numbers["median neighbors"] >= 0.5 * nngb
     ok = numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2 and resolved
     outcome = "accurate" if ok else "stable"
@@ -545,12 +535,11 @@ def nearest_neighbor_distance(snapshot, scene):
     return d[:, 1]
 
 
-def nngb_case(n, nngb, kernel, gradient, out, t_end=4.0, figures=None):
+def nngb_case(n, nngb, kernel, gradient, out, t_end=4.0, figures=None, cache=None):
     """Uniform gas at rest (P = rho = 1) on an fcc lattice jittered by 0.15
     spacings, viscosity with the Balsara switch, run to ``t_end`` (~5 sound
     crossings of the unit box at t = 4); pairing = particles whose nearest
     neighbor is closer than half the mean spacing."""
-    from . import scenes
 
     scene = scenes.uniform(n=n, dimension=3, lattice_kind="hex", jitter=0.15, seed=3)
     spacing = (1.0 / scene.n) ** (1.0 / 3.0)
@@ -558,7 +547,7 @@ def nngb_case(n, nngb, kernel, gradient, out, t_end=4.0, figures=None):
     label = kernel + (" exact" if gradient == "exact" else "")
     workdir = os.path.join(out, "runs", f"nngb{nngb}_{label.replace(' ', '_')}_n{n}")
     case = run_case(scene, "disph", [t_end], workdir, options=options,
-                    pair_extra=f"gradient {gradient}" if gradient else "")
+                    pair_extra=f"gradient {gradient}" if gradient else "", cache=cache)
     param = f"3-D NNGB {nngb}, {label}"
     bad, why = _failed(case)
     if bad:
@@ -605,17 +594,16 @@ def plot_nngb(entries, path):
     plt.close(fig)
 
 
-def graded_case(per_ring, scheme, out, t_end=0.3, figures=None):
-    from . import extreme_scenes
+def graded_case(per_ring, scheme, out, t_end=0.3, figures=None, cache=None):
 
-    scene = extreme_scenes.graded_disc(per_ring=per_ring)
+    scene = scenes.graded_disc(per_ring=per_ring)
     workdir = os.path.join(out, "runs", f"graded{per_ring}_{scheme}")
-    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 4")
+    case = run_case(scene, scheme, [t_end], workdir, fix_h_extra="hgrow 4", cache=cache)
     param = f"2-D, h over {scene.meta['h_ratio']:.0f}x"
     bad, why = _failed(case)
     if bad:
         return record("resolution", scheme, param, scene, case, "failed", why, {})
-    s0, s1 = case.snapshots[0], case.snapshots[-1]
+    s1 = case.snapshots[-1]
     ring = scene.meta["ring"]
     rings = scene.meta["rings"]
     # rings that no edge rarefaction has reached: log-distance > c t / r from both edges
@@ -645,7 +633,6 @@ def graded_case(per_ring, scheme, out, t_end=0.3, figures=None):
 
 def _settled(dimension, n):
     """Uniform gas on a glass when the glass builder is available, else jittered hex."""
-    from . import scenes
 
     try:
         return scenes.uniform(n=n, dimension=dimension, lattice_kind="glass"), "glass"
@@ -664,94 +651,35 @@ def steps_script(scene, scheme, steps, options=None, pair_extra="", timestep=Non
 
 
 def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timestep=None, timeout=3600,
-              thermo_every=100, fix_h_extra=""):
+              thermo_every=100, fix_h_extra="", cache=None):
     """Run ``steps`` steps (dump.0 before, dump.1 after); like :func:`run_case`."""
+    script = steps_script(scene, scheme, steps, options, pair_extra, timestep, thermo_every, fix_h_extra)
+    return _launch(scene, script, workdir, 1, timeout, None, cache)
+
+
+def _launch(scene, script, workdir, nprocs, timeout, times, cache):
+    """Run ``script`` on ``scene`` in ``workdir`` (:func:`sphdi.run.run_script`);
+    collect what it wrote: the snapshots at t = 0 and at ``times``, or (``times``
+    None) dump.0 and dump.1."""
     os.makedirs(workdir, exist_ok=True)
     lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
-    script = steps_script(scene, scheme, steps, options, pair_extra, timestep, thermo_every, fix_h_extra)
-    return _execute(script, workdir, 1, timeout, None)
-
-
-# with REUSE set (python -m sphdi extremes --reuse), a run directory whose in.run is
-# the same script and whose log shows that LAMMPS ended is read back, not rerun
-REUSE = False
-
-
-def _data_digest(workdir):
-    """sha1 of the run's data file (the scene is not in the script)."""
-    import hashlib
-
-    path = os.path.join(workdir, "scene.data")
-    return hashlib.sha1(open(path, "rb").read()).hexdigest() if os.path.exists(path) else None
-
-
-def _finished_before(script, workdir):
-    """(returncode, wall) of an earlier run of this very script and data file in
-    workdir, or None."""
-    try:
-        with open(os.path.join(workdir, "in.run")) as fh:
-            same = fh.read() == script
-        with open(os.path.join(workdir, "log.lammps")) as fh:
-            log = fh.read()
-    except OSError:
-        return None
-    if not same:
-        return None
-    meta = os.path.join(workdir, "case.json")
-    if os.path.exists(meta):
-        with open(meta) as fh:
-            info = json.load(fh)
-        if info.get("data", _data_digest(workdir)) != _data_digest(workdir):
-            return None
-        return info["returncode"], info["wall"], info.get("output", "")
-    # a run of an earlier version of this module: the log tells how it ended
-    times = re.findall(r"^Total wall time: (\d+):(\d+):(\d+)", log, flags=re.M)
-    wall = float(sum(3600 * int(h) + 60 * int(m) + int(sec) for h, m, sec in times[-1:])) if times else \
-        float(sum(float(t) for t in re.findall(r"^Loop time of (\S+)", log, flags=re.M)))
-    if re.search(r"^ERROR", log, flags=re.M):
-        return 1, wall, ""
-    if times:
-        return 0, wall, ""
-    return None
-
-
-def _execute(script, workdir, nprocs, timeout, times):
-    """Run ``script`` with the venv's lmp in ``workdir``; collect what it wrote: the
-    snapshots at t = 0 and at ``times``, or (``times`` None) dump.0 and dump.1."""
-    earlier = _finished_before(script, workdir) if REUSE else None
-    if earlier is not None:
-        rc, wall, out = earlier
-    else:
-        for name in os.listdir(workdir):
-            if name.startswith("dump.") or name in ("log.lammps", "case.json", "fix_h.txt"):
-                os.remove(os.path.join(workdir, name))
-        with open(os.path.join(workdir, "in.run"), "w") as fh:
-            fh.write(script)
-        cmd = [lmp_binary(), "-in", "in.run", "-log", "log.lammps", "-nocite", "-screen", "none"]
-        if nprocs > 1:
-            cmd = [os.path.join(os.path.dirname(sys.executable), "mpirun"), "-np", str(nprocs)] + cmd
-        start = time.perf_counter()
-        try:
-            proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout)
-            rc, out = proc.returncode, proc.stdout + proc.stderr
-        except subprocess.TimeoutExpired:
-            rc, out = -999, f"ERROR: timeout after {timeout} s"
-        wall = time.perf_counter() - start
-        with open(os.path.join(workdir, "case.json"), "w") as fh:
-            json.dump({"returncode": rc, "wall": wall, "output": out[-4000:], "data": _data_digest(workdir)}, fh)
+    process = run.run_script(script, workdir, cache=cache, stale=("fix_h.txt",), nprocs=nprocs,
+                             timeout=timeout, progress=False)
     log_path = os.path.join(workdir, "log.lammps")
     log = open(log_path).read() if os.path.exists(log_path) else ""
-    errors = [line.strip() for line in (log + "\n" + out).splitlines() if line.lstrip().startswith("ERROR")]
+    lines = (log + "\n" + (process.error or "") + "\n" + process.output).splitlines()
+    errors = [line.strip() for line in lines if line.lstrip().startswith("ERROR")]
     warnings = sorted({line.strip() for line in log.splitlines() if line.lstrip().startswith("WARNING")})
     snapshots = [lammps_data.read_dump(os.path.join(workdir, name))[0]
                  for name in ("dump.0", "dump.1") if os.path.exists(os.path.join(workdir, name))]
     if times is not None:  # a run that stopped early has the snapshots it wrote
-        snapshots = snapshots[:1] + run._snapshots_at(workdir, times, strict=False)
+        snapshots = snapshots[:1] + run.snapshots_at(workdir, times, strict=False)
     n_outputs = 1 if times is None else len(times)
     thermo = run.parse_thermo(log)
     steps = int(thermo["step"][-1]) if thermo else 0
+    rc = process.returncode
     ok = rc == 0 and not errors and len(snapshots) == n_outputs + 1
-    return Case(ok, errors[0] if errors else None, warnings, snapshots, thermo, wall, steps, workdir, rc,
+    return Case(ok, errors[0] if errors else None, warnings, snapshots, thermo, process.wall, steps, workdir, rc,
                 _read_fix_h(os.path.join(workdir, "fix_h.txt")))
 
 
@@ -767,10 +695,10 @@ def _read_fix_h(path):
     return {name: rows[:, k] for k, name in enumerate(FIX_H_NAMES)}
 
 
-def longrun_case(dimension, n, steps, scheme, out):
+def longrun_case(dimension, n, steps, scheme, out, cache=None):
     scene, kind = _settled(dimension, n)
     workdir = os.path.join(out, "runs", f"longrun{dimension}d_n{n}_{scheme}")
-    case = run_steps(scene, scheme, steps, workdir, thermo_every=max(1, steps // 100))
+    case = run_steps(scene, scheme, steps, workdir, thermo_every=max(1, steps // 100), cache=cache)
     param = f"{dimension}-D {kind}, {steps} steps"
     bad, why = _failed(case)
     if bad:
@@ -788,16 +716,15 @@ def longrun_case(dimension, n, steps, scheme, out):
                   "" if ok else "drift or spurious velocities", numbers)
 
 
-def scale_case(exponent10, scheme, out, n=32, steps=50):
+def scale_case(exponent10, scheme, out, n=32, steps=50, cache=None):
     """Uniform 2-D gas (jittered hex lattice, rho = 1) with u = 10^exponent10 (so P
     and every speed scale, the dynamics are scale-free): the run must look the
     same as at u = 1 in units of the sound speed."""
-    from . import scenes
 
     scene = scenes.uniform(n=n, dimension=2, pressure=1.0, lattice_kind="hex", jitter=0.1, seed=5)
     scene.u = scene.u * 10.0 ** exponent10
     workdir = os.path.join(out, "runs", f"scale{exponent10:+d}_{scheme}")
-    case = run_steps(scene, scheme, steps, workdir)
+    case = run_steps(scene, scheme, steps, workdir, cache=cache)
     param = f"u x 1e{exponent10:+d} (2-D, {steps} steps)"
     bad, why = _failed(case)
     if bad:
@@ -810,20 +737,20 @@ def scale_case(exponent10, scheme, out, n=32, steps=50):
     return record("energy scale", scheme, param, scene, case, "accurate", "", numbers)
 
 
-def timestep_case(factor, scheme, out, n_left=64, t_end=0.1):
+def timestep_case(factor, scheme, out, n_left=64, t_end=0.1, cache=None):
     """2-D Sod tube with a fixed time step = factor x the CFL step of the initial state."""
-    from . import analysis, scenes
+    from . import analysis
 
     scene = scenes.sod(n_left=n_left, dimension=2, lattice_kind="hex", cross_section_cells=6)
-    probe = run_steps(scene, scheme, 0, os.path.join(out, "runs", f"dtprobe_{scheme}"))
+    probe = run_steps(scene, scheme, 0, os.path.join(out, "runs", f"dtprobe_{scheme}"), cache=cache)
     dt_cfl = float(probe.thermo["dt"][0])
     dt = factor * dt_cfl
     workdir = os.path.join(out, "runs", f"timestep{factor:g}_{scheme}")
     if factor < 0.01:      # tiny steps: a fixed number of them
-        case = run_steps(scene, scheme, 1000, workdir, timestep=dt)
+        case = run_steps(scene, scheme, 1000, workdir, timestep=dt, cache=cache)
         param = f"dt = {factor:g} x CFL, 1000 steps"
     else:
-        case = run_case(scene, scheme, [t_end], workdir, timestep=dt)
+        case = run_case(scene, scheme, [t_end], workdir, timestep=dt, cache=cache)
         param = f"dt = {factor:g} x CFL, to t = {t_end:g}"
     bad, why = _failed(case)
     if bad:
@@ -901,8 +828,9 @@ BLOB_LONG_BOX = 10.0    # box side of the vacuum runs to t = 1: holds the front 
 TESTS = ("sedov", "noh", "contact", "vacuum", "resolution", "long", "timestep", "scale")
 
 
-def run_all(size="quick", out="out/extremes", only=None, log=print):
-    """Every case of the envelope at the given size; returns (records, figure paths)."""
+def run_all(size="quick", out="out/extremes", only=None, log=print, cache=None):
+    """Every case of the envelope at the given size; returns (records, figure paths).
+    ``cache``: a :class:`sphdi.run.RunCache` of finished runs to read back."""
     cfg = SIZES[size]
     only = set(only or TESTS)
     os.makedirs(out, exist_ok=True)
@@ -917,7 +845,7 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
         entries = []
         for dim in (2, 3):
             for scheme, extra in SHOCK_SCHEMES:
-                add(sedov_case(dim, cfg["sedov"][dim], scheme, extra, out, figures=entries))
+                add(sedov_case(dim, cfg["sedov"][dim], scheme, extra, out, figures=entries, cache=cache))
         if entries:
             plot_sedov(entries, os.path.join(out, "sedov.png"))
             figs["Sedov-Taylor density profiles"] = "sedov.png"
@@ -925,7 +853,7 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
         entries = []
         for dim in (2, 3):
             for scheme, extra in SHOCK_SCHEMES:
-                add(noh_case(dim, cfg["noh"][dim], scheme, extra, out, figures=entries))
+                add(noh_case(dim, cfg["noh"][dim], scheme, extra, out, figures=entries, cache=cache))
         if entries:
             plot_noh(entries, os.path.join(out, "noh.png"))
             figs["Noh implosion profiles"] = "noh.png"
@@ -934,24 +862,24 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
         for ratio in (10, 100, 1000):
             for scheme, _ in CONTACT_SCHEMES:
                 add(contact_case(cfg["contact_n"], ratio, "mass", scheme, out, t_end=cfg["contact_t"],
-                                 figures=entries))
+                                 figures=entries, cache=cache))
         for ratio, n in cfg["contact_spacing"]:
             for scheme, _ in CONTACT_SCHEMES:
-                add(contact_case(n, ratio, "spacing", scheme, out, t_end=cfg["contact_t"], figures=entries))
+                add(contact_case(n, ratio, "spacing", scheme, out, t_end=cfg["contact_t"], figures=entries, cache=cache))
         if entries:
             plot_contact(entries, os.path.join(out, "contact.png"))
             figs["High-contrast square, final positions"] = "contact.png"
     if "vacuum" in only:
         entries = []
         for scheme, _ in CONTACT_SCHEMES:
-            add(blob_case(2, cfg["blob"][2], scheme, out, t_end=0.1, fix_h_extra="", tag="defaults"))
+            add(blob_case(2, cfg["blob"][2], scheme, out, t_end=0.1, fix_h_extra="", tag="defaults", cache=cache))
         for dim in (2, 3):
             for scheme, _ in CONTACT_SCHEMES:
                 add(blob_case(dim, cfg["blob"][dim], scheme, out, t_end=0.3, fix_h_extra="hmax 0.3",
-                              tag="hmax 0.3", figures=entries))
+                              tag="hmax 0.3", figures=entries, cache=cache))
             for scheme, _ in CONTACT_SCHEMES[1:]:
                 add(blob_case(dim, cfg["blob"][dim], scheme, out, t_end=1.0, fix_h_extra="hmax 0.3",
-                              tag="hmax 0.3, to t = 1", length=BLOB_LONG_BOX))
+                              tag="hmax 0.3, to t = 1", length=BLOB_LONG_BOX, cache=cache))
         # with overflow clamp to t = 1
         for dim in (2, 3):
             for extra, tag in (("overflow clamp", "overflow clamp"),
@@ -959,7 +887,7 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
                 for scheme, _ in CONTACT_SCHEMES:
                     add(blob_case(dim, cfg["blob"][dim], scheme, out, t_end=1.0, fix_h_extra=extra,
                                   tag=f"{tag}, to t = 1", length=BLOB_LONG_BOX,
-                                  figures=entries if "hmax" in extra else None))
+                                  figures=entries if "hmax" in extra else None, cache=cache))
         if entries:
             plot_blob(entries, os.path.join(out, "blob.png"))
             figs["Expansion into vacuum"] = "blob.png"
@@ -967,28 +895,28 @@ def run_all(size="quick", out="out/extremes", only=None, log=print):
         entries = []
         for kernel, gradient in KERNELS:
             for nngb in cfg["nngb"]:
-                add(nngb_case(cfg["nngb_n"], nngb, kernel, gradient, out, figures=entries))
+                add(nngb_case(cfg["nngb_n"], nngb, kernel, gradient, out, figures=entries, cache=cache))
         if entries:
             plot_nngb(entries, os.path.join(out, "pairing.png"))
             figs["Pair-separation histograms"] = "pairing.png"
         entries = []
         for scheme, _ in CONTACT_SCHEMES:
-            add(graded_case(cfg["graded"], scheme, out, figures=entries))
+            add(graded_case(cfg["graded"], scheme, out, figures=entries, cache=cache))
         if entries:
             plot_graded(entries, os.path.join(out, "graded.png"))
             figs["Three decades of h in one run"] = "graded.png"
     if "long" in only:
         dim, n, steps = cfg["longrun"]
         for scheme, _ in CONTACT_SCHEMES:
-            add(longrun_case(dim, n, steps, scheme, out))
+            add(longrun_case(dim, n, steps, scheme, out, cache=cache))
     if "timestep" in only:
         for factor in cfg["dt_factors"]:
             for scheme, _ in CONTACT_SCHEMES:
-                add(timestep_case(factor, scheme, out, n_left=cfg["dt_n"]))
+                add(timestep_case(factor, scheme, out, n_left=cfg["dt_n"], cache=cache))
     if "scale" in only:
         for exponent10 in (0, -100, -150, -200, 150, 200):
             for scheme, _ in CONTACT_SCHEMES:
-                add(scale_case(exponent10, scheme, out))
+                add(scale_case(exponent10, scheme, out, cache=cache))
     return records, figs
 
 
@@ -1225,13 +1153,13 @@ Advice, from the measurements:
 
 DOC_NOTES = """## The tests
 
-**Sedov-Taylor** (`sphdi.extreme_scenes.sedov`).  Unit periodic box, rho = 1,
+**Sedov-Taylor** (`sphdi.scenes.sedov`).  Unit periodic box, rho = 1,
 P0 = 1e-6, E = 1 spread over the central particles with cubic-kernel weights
 (h of the medium; ~NNGB particles), so the pressure ratio is the one quoted
 (>= 1e8).  2-D n = {sedov2}, 3-D n = {sedov3} particles per unit length (hex / fcc
 lattice), run until the self-similar shock radius is 0.3; `fix disph/h hmax 0.15`
 (the evacuated centre needs h up to ~5 h0).  The exact solution is
-`sphdi.sedov` (Kamm & Timmes closed form, xi0 = 1.1517 in 3-D and 1.1538 in 2-D
+`sphdi.exact.sedov` (Kamm & Timmes closed form, xi0 = 1.1517 in 3-D and 1.1538 in 2-D
 for gamma = 5/3, checked against an ODE integration).  Measured: R_sim = radius
 of the peak of the binned kernel mass density sum_j m_j W(r_ij, h_i) (bins of half a
 spacing, parabola through the largest bin and its neighbors; the same estimator
@@ -1321,10 +1249,8 @@ def main(argv=None):
         write_doc(old["records"], old.get("figures", {}), args.doc, old.get("size", size), args.out)
         print(f"wrote {args.doc}")
         return 0
-    global REUSE
-    REUSE = args.reuse
     print(f"SPH-DI stability envelope, size {size}, output in {args.out}")
-    records, figs = run_all(size, args.out, args.only)
+    records, figs = run_all(size, args.out, args.only, cache=run.RunCache() if args.reuse else None)
     if args.merge and args.only and (os.path.exists(saved) or (args.doc and os.path.exists(args.doc))):
         if os.path.exists(saved):
             with open(saved) as fh:

@@ -5,8 +5,9 @@
 * :func:`direct_gravity`: softened gravity of an isolated system by direct N^2 sum.
 * :func:`ewald_gravity`: softened gravity in a periodic box by Ewald summation, with
   the k = 0 term dropped (a uniform neutralising background, as PPPM does).
-* :func:`evrard_scene`, :func:`evrard_input`, :func:`run_evrard`: the Evrard (1988)
-  collapse of a cold gas sphere, M = R = G = 1, rho = 1/(2 pi r), u = 0.05.
+* :func:`evrard_input`, :func:`run_evrard`: the Evrard (1988) collapse of a cold
+  gas sphere, M = R = G = 1, rho = 1/(2 pi r), u = 0.05 (the particles:
+  :func:`sphdi.scenes.evrard`).
 
 Command line (full-size run with plots, not part of the CI tests)::
 
@@ -26,7 +27,8 @@ import sys
 
 import numpy as np
 
-from . import run
+from . import lammps_data, run
+from .scenes.evrard import GAMMA, evrard
 
 # ---------------------------------------------------------------------------
 # Softening kernel (GADGET-2 spline, support h: Newtonian for r >= h)
@@ -269,59 +271,6 @@ def neigh_keywords(gravity, n):
 # Evrard collapse
 # ---------------------------------------------------------------------------
 
-GAMMA = 5.0 / 3.0
-
-
-def evrard_scene(n=4000, radius=1.0, mass=1.0, u0=0.05, seed=1):
-    """Evrard (1988) initial state: a sphere of radius R and mass M at rest with
-    rho = M / (2 pi R^2 r) and u = u0 G M / R (G = 1).
-
-    A cubic lattice inside the unit ball (about n points) is stretched radially,
-    r -> R (r/R)^(3/2), which turns its uniform density into the 1/r profile
-    (enclosed mass M (r/R)^2). Returns a dict with x (N, 3), v, mass (N,), u (N,),
-    rho (N,) and the analytic energies."""
-    rng = np.random.default_rng(seed)
-    side = int(np.ceil((6.0 * n / np.pi) ** (1 / 3)))
-    pts = (np.arange(side) + 0.5) / side * 2.0 - 1.0
-    while True:
-        g = np.stack(np.meshgrid(pts, pts, pts, indexing="ij"), -1).reshape(-1, 3)
-        g = g + rng.uniform(-0.05, 0.05, g.shape) * (2.0 / side)   # break lattice symmetry
-        r = np.sqrt((g**2).sum(-1))
-        inside = g[r < 1.0]
-        if len(inside) >= n or side > 1000:
-            break
-        side += 1
-        pts = (np.arange(side) + 0.5) / side * 2.0 - 1.0
-    r = np.sqrt((inside**2).sum(-1))
-    x = inside * (r ** 0.5)[:, None] * radius          # r -> r^(3/2)
-    rr = r ** 1.5 * radius
-    N = len(x)
-    m = np.full(N, mass / N)
-    rho = mass / (2 * np.pi * radius**2 * np.maximum(rr, 1e-3 * radius))
-    return {
-        "x": x, "v": np.zeros_like(x), "mass": m, "u": np.full(N, u0 * mass / radius),
-        "rho": rho, "n": N, "radius": radius, "total_mass": mass,
-        "e_thermal": u0 * mass**2 / radius, "e_potential": -2.0 / 3.0 * mass**2 / radius,
-    }
-
-
-def write_gravity_data(path, x, v, mass_per_type, types, esph, rho, box, title="SPH-DI gravity"):
-    """Data file for ``atom_style hybrid sph charge`` (charges 0: grav/long sets them)."""
-    x = np.asarray(x, float)
-    n = len(x)
-    with open(path, "w") as out:
-        out.write(f"LAMMPS data file: {title}\n\n{n} atoms\n{len(mass_per_type)} atom types\n\n")
-        for (lo, hi), name in zip(box, "xyz"):
-            out.write(f"{lo:.17g} {hi:.17g} {name}lo {name}hi\n")
-        out.write("\nMasses\n\n")
-        out.writelines(f"{t} {m:.17g}\n" for t, m in sorted(mass_per_type.items()))
-        out.write("\nAtoms # hybrid\n\n")
-        for i in range(n):
-            out.write(f"{i + 1} {int(types[i])} {x[i, 0]:.17g} {x[i, 1]:.17g} {x[i, 2]:.17g} "
-                      f"{rho[i]:.17g} {esph[i]:.17g} 1 0\n")
-        out.write("\nVelocities\n\n")
-        out.writelines(f"{i + 1} {v[i, 0]:.17g} {v[i, 1]:.17g} {v[i, 2]:.17g}\n" for i in range(n))
-
 
 def disph_substyle(scheme, keywords=""):
     """Pair disph with its arguments as a sub-style of pair_style hybrid/overlay.
@@ -416,22 +365,20 @@ def run_evrard(workdir, n=4000, scheme="disph", nprocs=1, seed=1, executable=Non
     nprocs = 1 without ``executable`` runs in this process; otherwise
     ``[mpirun -np nprocs] executable`` (default: this environment's lmp)."""
     os.makedirs(workdir, exist_ok=True)
-    scene = evrard_scene(n, seed=seed)
     # open box that holds the envelope up to t = 3 (outermost particles at r ~ 6);
     # MSM's grid covers the box, so it gets a smaller one by default
     box_half = kwargs.pop("box_half", 8.0 if kwargs.get("gravity", "msm") == "direct" else 4.0)
-    box = [(-box_half, box_half)] * 3
-    write_gravity_data(os.path.join(workdir, "evrard.data"), scene["x"], scene["v"],
-                       {1: scene["mass"][0]}, np.ones(scene["n"], int),
-                       scene["mass"] * scene["u"], scene["rho"], box, "Evrard collapse")
-    script = evrard_input(scheme, n=scene["n"], box_half=box_half, **kwargs)
+    scene = evrard(n, seed=seed, box_half=box_half)
+    lammps_data.write_data(os.path.join(workdir, "evrard.data"), scene, "Evrard collapse",
+                           atom_style="hybrid sph charge")
+    script = evrard_input(scheme, n=scene.n, box_half=box_half, **kwargs)
     with open(os.path.join(workdir, "in.evrard"), "w") as fh:
         fh.write(script)
     wall = run.execute("in.evrard", workdir, nprocs, executable)
     with open(os.path.join(workdir, "log.lammps")) as fh:
         thermo = parse_thermo(fh.read())
     thermo["wall"] = wall
-    thermo["n"] = scene["n"]
+    thermo["n"] = scene.n
     return thermo
 
 

@@ -11,6 +11,8 @@ and the LAMMPS warnings, each printed once with its count.  Schemes:
                     one kernel cutoff per type pair, a fixed time step.
 """
 import dataclasses
+import hashlib
+import json
 import math
 import os
 import re
@@ -21,7 +23,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from . import lammps_data
+from . import lammps_data, sph
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 
@@ -131,14 +133,9 @@ def _num(value):
     return repr(float(value))
 
 
-def _nngb(scene, options):
-    if options.nngb is not None:
-        return options.nngb
-    return 50 if scene.dimension == 3 else 20
-
-
-def _ball(dim):
-    return 4 * np.pi / 3 if dim == 3 else np.pi
+def neighbor_number(scene, options):
+    """The neighbor number of a run of ``scene`` with ``options``."""
+    return options.nngb if options.nngb is not None else sph.default_nngb(scene.dimension)
 
 
 def idealgas_cutoffs(scene, nngb):
@@ -148,7 +145,7 @@ def idealgas_cutoffs(scene, nngb):
     cut = {}
     for t in np.unique(scene.type):
         n = np.median(scene.rho[scene.type == t] / scene.mass[scene.type == t])
-        cut[int(t)] = (nngb / (_ball(scene.dimension) * n)) ** (1 / scene.dimension)
+        cut[int(t)] = (nngb / (sph.ball_volume(scene.dimension) * n)) ** (1 / scene.dimension)
     return cut
 
 
@@ -186,11 +183,10 @@ def gamma_coeffs(gammas, substyle=""):
 def _scheme_block(scene, scheme, options, t_end=None):
     """Pair, fixes and time step of ``scheme``; fix disph/dt ends the run at
     ``t_end`` (sph/idealgas: fix halt, written by :func:`input_script`)."""
-    nngb = _nngb(scene, options)
+    neighbors = neighbor_number(scene, options)
     if scheme in ("disph", "ssph"):
         alpha, beta = options.viscosity
-        h0 = 0.5 * (nngb / (_ball(scene.dimension) * np.min(scene.rho / scene.mass))) ** (
-            1 / scene.dimension)
+        h0 = sph.smoothing_length(np.min(scene.rho / scene.mass), scene.dimension, neighbors)
         extra = f" {options.extra_pair}" if options.extra_pair else ""
         keywords = f"kernel {options.kernel} viscosity {alpha} {beta} switch {options.switch}{extra}"
         gammas = type_gammas(scene)
@@ -200,7 +196,7 @@ def _scheme_block(scene, scheme, options, t_end=None):
             from . import gravity
 
             pairs = gravity.pair_block(gravity.disph_substyle(scheme, keywords), gammas, options.gravity)
-        return f"""{pairs}fix h all disph/h {nngb} {options.extra_fix_h}
+        return f"""{pairs}fix h all disph/h {neighbors} {options.extra_fix_h}
 fix integrate all sph
 fix dt all disph/dt {options.cfl}{"" if t_end is None else f" tend {_num(t_end)}"}
 compute st all disph/atom
@@ -213,7 +209,7 @@ neighbor {_num(0.25 * h0)} bin
                              f"{sorted(set(type_gammas(scene).values()))}")
         if options.gravity is not None:
             raise ValueError("gravity is added to pair disph only, not to sph/idealgas")
-        cut = idealgas_cutoffs(scene, nngb)
+        cut = idealgas_cutoffs(scene, neighbors)
         lines = ["pair_style hybrid/overlay sph/rhosum 1 sph/idealgas"]
         types = sorted(cut)
         for i in types:
@@ -289,7 +285,7 @@ def _named_quantities(scene, scheme, options):
     if scheme in ("disph", "ssph"):
         keywords = " ".join(NAMED)
         return f"compute named all disph/atom {keywords}\n", [f"c_named[{k + 1}]" for k in range(len(NAMED))]
-    cutoffs = sorted(idealgas_cutoffs(scene, _nngb(scene, options)).items())
+    cutoffs = sorted(idealgas_cutoffs(scene, neighbor_number(scene, options)).items())
     half_cut = "+".join(f"(type=={t})*{_num(0.5 * H)}" for t, H in cutoffs)
     text = f"""variable h atom {half_cut}
 variable n atom c_rho/mass
@@ -453,17 +449,100 @@ class _LogFollower:
             self.bar.set_postfix_str(f"{self.warnings.total} warnings", refresh=False)
 
 
-def execute(script, workdir, nprocs=1, executable=None, progress=None, t_end=None, label="",
-            env=None):
+@dataclasses.dataclass
+class Process:
+    """How one LAMMPS process ended.
+
+    Attributes
+    ----------
+    returncode : int
+        Its exit status (the kill signal, negative, after a timeout).
+    wall : float
+        Wall-clock time in seconds.
+    error : str or None
+        The last ERROR line of its log (or the timeout, or the end of stderr when
+        the log has none); None for a run that ended well.
+    output : str
+        The end of what it wrote to stderr.
+    warnings : dict
+        {first occurrence: count} of its log's distinct warnings.
+    cached : bool
+        True when it was not run but read from a :class:`RunCache`.
+    """
+
+    returncode: int
+    wall: float
+    error: str = None
+    output: str = ""
+    warnings: dict = dataclasses.field(default_factory=dict)
+    cached: bool = False
+
+    def check(self, where=""):
+        """The wall time; raises :class:`LammpsError` with the error when the run failed."""
+        if self.returncode != 0:
+            raise LammpsError(f"{self.error or f'exit status {self.returncode}'}" + (f" (in {where})" if where else ""))
+        return self.wall
+
+
+def _sha1(path):
+    with open(path, "rb") as fh:
+        return hashlib.sha1(fh.read()).hexdigest()
+
+
+class RunCache:
+    """Finished runs kept in their directories, to read back instead of rerunning.
+
+    A run directory holds its input script, its data file and, once LAMMPS has
+    ended, :attr:`FILE` with how it ended and the digests of the two.  A later run
+    of the same script with the same data file in that directory is answered from
+    it.  Off unless a cache is passed (a rebuilt plugin changes the results
+    without changing the input): ``python -m sphdi validate|extremes --reuse``.
+    """
+
+    FILE = "run.json"
+
+    def __init__(self, data_file="scene.data"):
+        self.data_file = data_file
+
+    def _digests(self, workdir, script_name):
+        data = os.path.join(workdir, self.data_file)
+        return {"script": _sha1(os.path.join(workdir, script_name)),
+                "data": _sha1(data) if os.path.exists(data) else None}
+
+    def lookup(self, workdir, script_name):
+        """The :class:`Process` of the earlier run of this script and data file, or None."""
+        try:
+            with open(os.path.join(workdir, self.FILE)) as fh:
+                saved = json.load(fh)
+            if saved.pop("digests") != self._digests(workdir, script_name):
+                return None
+            return Process(**saved, cached=True)
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+
+    def store(self, workdir, script_name, process):
+        with open(os.path.join(workdir, self.FILE), "w") as fh:
+            json.dump(dict(dataclasses.asdict(process), output=process.output[-4000:],
+                           digests=self._digests(workdir, script_name)), fh)
+
+    def forget(self, workdir):
+        """Drop the record of the run in ``workdir`` (its outputs are incomplete)."""
+        path = os.path.join(workdir, self.FILE)
+        if os.path.exists(path):
+            os.remove(path)
+
+
+def launch(script, workdir, nprocs=1, executable=None, progress=None, t_end=None, label="", env=None,
+           timeout=None):
     """Run the input file ``script`` in ``workdir`` as ``[mpirun -np nprocs]
     executable`` (default: this environment's lmp), log in log.lammps; ``env``:
-    the environment of the process (default: this one's).
+    the environment of the process (default: this one's); ``timeout``: seconds
+    after which the process is killed (None: no limit).
 
     While it runs the log is followed: a progress bar of the simulated time up
     to ``t_end`` (``progress`` as in :class:`Options`); when it ends each
-    distinct warning is printed once with its count (stderr).  A run that stops
-    with an error raises :class:`LammpsError` with the ERROR line of the log.
-    Returns the wall time in seconds."""
+    distinct warning is printed once with its count (stderr).  Returns the
+    :class:`Process` (a failed run is returned, not raised: see :func:`execute`)."""
     log_path = os.path.join(workdir, "log.lammps")
     if os.path.exists(log_path):   # a previous run's log would be followed
         os.remove(log_path)
@@ -475,11 +554,17 @@ def execute(script, workdir, nprocs=1, executable=None, progress=None, t_end=Non
     bar = _progress_bar(progress, t_end, label)
     follower = _LogFollower(log_path, bar)
     start = time.perf_counter()
+    timed_out = False
     try:
         process = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                    env=env)
         while process.poll() is None:
             follower.poll()
+            if timeout is not None and time.perf_counter() - start > timeout:
+                process.kill()
+                process.wait()
+                timed_out = True
+                break
             time.sleep(0.2)
         stderr = process.stderr.read().decode(errors="replace")
         follower.poll(final=True)
@@ -487,42 +572,80 @@ def execute(script, workdir, nprocs=1, executable=None, progress=None, t_end=Non
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - start
-    print_warnings(follower.warnings.as_dict())
-    if process.returncode != 0:
+    warnings = follower.warnings.as_dict()
+    print_warnings(warnings)
+    error = None
+    if timed_out:
+        error = f"ERROR: timeout after {timeout} s"
+    elif process.returncode != 0:
         with open(log_path) if os.path.exists(log_path) else open(os.devnull) as fh:
-            error = _error_line(fh.read())
-        raise LammpsError(f"{error or stderr.strip() or f'exit status {process.returncode}'} "
-                          f"(in {os.path.join(workdir, script)})")
-    return wall
+            error = _error_line(fh.read()) or stderr.strip() or None
+    return Process(process.returncode, wall, error, stderr[-4000:], warnings)
 
 
-def run(scene, scheme, times, workdir, nprocs=1, options=None):
+def execute(script, workdir, nprocs=1, executable=None, progress=None, t_end=None, label="",
+            env=None, timeout=None):
+    """:func:`launch`, for a run that must succeed: returns the wall time in
+    seconds; a run that stops with an error raises :class:`LammpsError` with the
+    ERROR line of the log."""
+    return launch(script, workdir, nprocs, executable, progress, t_end, label, env,
+                  timeout).check(os.path.join(workdir, script))
+
+
+def run_script(text, workdir, script_name="in.run", cache=None, stale=(), **launch_options):
+    """Write the input ``text`` as ``workdir/script_name`` and run it (its data
+    file must be in ``workdir`` already), unless ``cache`` (a :class:`RunCache`)
+    holds this very run.  Before a run the outputs of an earlier one (dump.*,
+    the log and the files named in ``stale``) are removed.  ``launch_options``:
+    those of :func:`launch`.  Returns the :class:`Process`."""
+    os.makedirs(workdir, exist_ok=True)
+    path = os.path.join(workdir, script_name)
+    if cache is not None and os.path.exists(path):
+        with open(path) as fh:
+            same = fh.read() == text
+        earlier = cache.lookup(workdir, script_name) if same else None
+        if earlier is not None:
+            return earlier
+    for name in os.listdir(workdir):
+        if name.startswith("dump.") or name in ("log.lammps", RunCache.FILE) + tuple(stale):
+            os.remove(os.path.join(workdir, name))
+    with open(path, "w") as fh:
+        fh.write(text)
+    process = launch(script_name, workdir, **launch_options)
+    if cache is not None:
+        cache.store(workdir, script_name, process)
+    return process
+
+
+def run(scene, scheme, times, workdir, nprocs=1, options=None, cache=None):
     """Run ``scene`` with ``scheme`` through LAMMPS and read it back (a
     :class:`Result`).  ``times``: the output times (the run ends at the last);
     ``options``: an :class:`Options`.  nprocs > 1 runs ``mpirun -np nprocs lmp``.
-    Writes scene.data, in.run, log.lammps and the dumps into ``workdir``."""
+    Writes scene.data, in.run, log.lammps and the dumps into ``workdir``; a
+    ``cache`` (:class:`RunCache`) that holds this very run reads it back instead.
+    A run that stops with an error raises :class:`LammpsError`."""
     options = options or Options()
     os.makedirs(workdir, exist_ok=True)
-    for name in os.listdir(workdir):
-        if name.startswith("dump."):  # a previous run's snapshots
-            os.remove(os.path.join(workdir, name))
     data_file = os.path.join(workdir, "scene.data")
     if options.gravity is None:
         lammps_data.write_data(data_file, scene)
-    else:
-        from . import gravity
-
-        mass = _mass_by_type(scene)
-        gravity.write_gravity_data(data_file, scene.x, scene.v, {t: mass[t] for t in type_gammas(scene)},
-                                   scene.type, scene.mass * scene.u, scene.rho, scene.box,
-                                   f"SPH-DI scene {scene.meta.get('name', '')} with gravity")
+    else:    # with the charge of grav/long's kspace solver (as in _header)
+        lammps_data.write_data(data_file, scene, f"SPH-DI scene {scene.meta.get('name', '')} with gravity",
+                               atom_style="hybrid sph charge")
     script = input_script(scene, scheme, times, "scene.data", options)
-    with open(os.path.join(workdir, "in.run"), "w") as fh:
-        fh.write(script)
-    wall = execute("in.run", workdir, nprocs, progress=options.progress, t_end=max(times) if times else None,
-                   label=f"{scene.meta.get('name', 'scene')} {scheme}")
+    launch_options = dict(nprocs=nprocs, progress=options.progress, t_end=max(times) if times else None,
+                          label=f"{scene.meta.get('name', 'scene')} {scheme}")
+    process = run_script(script, workdir, cache=cache, **launch_options)
+    wall = process.check(os.path.join(workdir, "in.run"))
     # a run cut to options.steps has the snapshots up to where it stopped
-    return read_back(workdir, scheme, times, wall, strict=options.steps is None)
+    try:
+        return read_back(workdir, scheme, times, wall, strict=options.steps is None)
+    except (OSError, RuntimeError, IndexError, ValueError):
+        if not process.cached:
+            raise
+    # the cached run's dumps were removed since (validate keeps only those of its figures)
+    cache.forget(workdir)
+    return run(scene, scheme, times, workdir, nprocs, options, cache)
 
 
 def read_back(workdir, scheme, times, wall, strict=True):
@@ -533,12 +656,12 @@ def read_back(workdir, scheme, times, wall, strict=True):
         log_text = fh.read()
     thermo = parse_thermo(log_text)
     snapshots = [dict(lammps_data.read_dump(os.path.join(workdir, "dump.0"))[0], file="dump.0")]
-    snapshots += _snapshots_at(workdir, times, strict)
+    snapshots += snapshots_at(workdir, times, strict)
     steps = int(thermo["step"][-1]) if thermo else 0
     return Result(scheme, snapshots, thermo, wall, steps, workdir, log_warnings(log_text))
 
 
-def _snapshots_at(workdir, times, strict=True):
+def snapshots_at(workdir, times, strict=True):
     """The first snapshot of the time dumps (dump.t.<step>) at or after each output
     time; each carries the name of its file under "file".  A missing time is an
     error, or (strict False) ends the list."""
@@ -568,7 +691,8 @@ def pressure(snapshot, scene):
     return particles(snapshot, scene).require("P").P
 
 
-def _mass_by_type(scene):
+def mass_by_type(scene):
+    """The particle mass of every type, indexed by type (entry 0 unused)."""
     out = np.zeros(int(scene.type.max()) + 1)
     for t in np.unique(scene.type):
         out[int(t)] = scene.mass[scene.type == t][0]

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, docs, run, scenes
+from . import analysis, docs, run, scenes, sph
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 NOT_APPLICABLE = ("n/a: pair sph/idealgas is hard-wired to gamma = 1.4 and cannot represent "
@@ -99,7 +99,7 @@ def _options(scheme, options, test=None, dimension=3):
 
 def describe_options(scheme, options, dimension):
     """Short text of the scheme parameters of a run."""
-    nngb = options.nngb if options.nngb is not None else (50 if dimension == 3 else 20)
+    nngb = options.nngb if options.nngb is not None else sph.default_nngb(dimension)
     if scheme == "sph/idealgas":
         return f"Lucy kernel, ~{nngb:g} ngb, nu={options.idealgas_alpha:g}, fixed dt = cfl H_min/(3 c_max)"
     alpha, beta = options.viscosity
@@ -118,50 +118,10 @@ class RunFailed(Exception):
     """A LAMMPS run of the validation stopped with an error."""
 
 
-# reuse the results of a run directory whose input, data file and dumps are those
-# of the requested run (python -m sphdi validate --reuse); off by default, since a
-# rebuilt plugin changes the results without changing the input
-REUSE = False
-
-
-def _reuse(scene, scheme, times, workdir, options):
-    """The run.Result stored in ``workdir`` if it is exactly this run, else None."""
-    import hashlib
-    import tempfile
-
-    from . import lammps_data
-
-    meta_path = os.path.join(workdir, "result.json")
-    if not os.path.exists(meta_path):
-        return None
-    try:
-        with open(os.path.join(workdir, "in.run")) as fh:
-            if fh.read() != run.input_script(scene, scheme, times, "scene.data", options):
-                return None
-        with tempfile.TemporaryDirectory() as tmp:
-            lammps_data.write_data(os.path.join(tmp, "scene.data"), scene)
-            digest = [hashlib.sha1(open(os.path.join(d, "scene.data"), "rb").read()).hexdigest()
-                      for d in (tmp, workdir)]
-        if digest[0] != digest[1]:
-            return None
-        with open(meta_path) as fh:
-            meta = json.load(fh)
-        return run.read_back(workdir, scheme, times, meta["wall"])
-    except (OSError, ValueError, IndexError, KeyError, RuntimeError):
-        return None
-
-
-def _run(scene, scheme, times, workdir, nprocs, options, log=print):
+def _run(scene, scheme, times, workdir, nprocs, options, log=print, cache=None):
     start = time.perf_counter()
-    if REUSE:
-        res = _reuse(scene, scheme, times, workdir, options)
-        if res is not None:
-            log(f"    {scheme:13s} N={scene.n:7d} steps={res.steps:6d} wall={res.wall:7.1f} s (reused {workdir})")
-            return res
     try:
-        res = run.run(scene, scheme, times, workdir, nprocs=nprocs, options=options)
-        with open(os.path.join(workdir, "result.json"), "w") as fh:
-            json.dump({"wall": res.wall, "steps": res.steps}, fh)
+        res = run.run(scene, scheme, times, workdir, nprocs=nprocs, options=options, cache=cache)
     except Exception as exc:  # run.LammpsError, or an error of the Python side
         text = " ".join(str(exc).split())
         log(f"    {scheme:13s} N={scene.n:7d} FAILED after {time.perf_counter() - start:.1f} s: {text}")
@@ -204,13 +164,6 @@ def _base_record(test, variant, scene, scheme, n, res=None, options=None):
     return rec
 
 
-def smoothing_length(number_density, dimension, nngb=None):
-    """h of a particle at the given number density: V_D (2h)^D n = nngb."""
-    nngb = nngb or (50 if dimension == 3 else 20)
-    ball = 4.0 * np.pi / 3.0 if dimension == 3 else np.pi
-    return 0.5 * (nngb / (ball * number_density)) ** (1.0 / dimension)
-
-
 # ---------------------------------------------------------------------------
 # Sod shock tube
 # ---------------------------------------------------------------------------
@@ -234,7 +187,7 @@ def sod_metrics(scene, snapshot, t=None, nngb=None):
     x, p = snap.x[:, 0], snap.P
     exact = analysis.sod_tube_exact(x, t, scene.meta)
     folded = analysis.sod_tube_exact(np.abs(x), t, scene.meta)
-    h_c = smoothing_length(folded["rho_star_r"] / scene.mass[0], scene.dimension, nngb)
+    h_c = sph.smoothing_length(folded["rho_star_r"] / scene.mass[0], scene.dimension, nngb)
     # exact profile on a fine grid for l1_error's interpolation
     grid = np.linspace(-1.0, 1.0, 20001)[:-1]
     ex_grid = analysis.sod_tube_exact(grid, t, scene.meta)
@@ -265,7 +218,8 @@ def _plateau(x, p, exact, region=("x_tail_l", "x_contact")):
 
 
 def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimension=3,
-        lattice_kind="glass", options=None, cross_section_cells=6, log=print, keep_snapshots=True, jitter=0.0):
+        lattice_kind="glass", options=None, cross_section_cells=6, log=print, keep_snapshots=True, jitter=0.0,
+        cache=None):
     """Run the Sod tube at every resolution ``ns`` (n_left, particles per unit
     length in the dense state) with every scheme; returns the records."""
     records = []
@@ -279,14 +233,14 @@ def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimens
             note = None
             try:
                 try:
-                    res = _run(scene, scheme, [t], workdir, nprocs, opts, log)
+                    res = _run(scene, scheme, [t], workdir, nprocs, opts, log, cache)
                 except RunFailed as first:
                     if scheme != "sph/idealgas":
                         raise
                     # sph/idealgas has a fixed dt (run.py: cfl * H_min / (3 c_max)); halve it once
                     note = f"cfl {opts.cfl:g} blew up ({first}); rerun with cfl {opts.cfl / 2:g}"
                     opts = dataclasses.replace(opts, cfl=opts.cfl / 2)
-                    res = _run(scene, scheme, [t], workdir, nprocs, opts, log)
+                    res = _run(scene, scheme, [t], workdir, nprocs, opts, log, cache)
             except RunFailed as err:
                 records.append(_failed_record("sod", f"{dimension}d", scene, scheme, n, opts, err))
                 continue
@@ -413,7 +367,7 @@ def _kh_scene(variant, n, lattice_kind):
 
 
 def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1, t_end_tau=3.0,
-       every_tau=0.1, lattice_kind="glass", options=None, log=print):
+       every_tau=0.1, lattice_kind="glass", options=None, log=print, cache=None):
     """The sharp 4:1 KH test: ``variants`` = {variant: resolutions}, variant '2d',
     'slab' (3-D, thickness KH_SLAB_THICKNESS), 'cube' or 'smooth' (2-D, McNally's smoothed
     interfaces at the 4:1 contrast, equal-mass rows); n = particles per unit
@@ -435,7 +389,7 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
                 opts = _options(scheme, options, "kh", scene.dimension)
                 try:
                     res = _run(scene, scheme, times, os.path.join(out, "runs", f"kh_{variant}_n{n}_{_slug(scheme)}"),
-                               nprocs, opts, log)
+                               nprocs, opts, log, cache)
                 except RunFailed as err:
                     records.append(_failed_record("kh", variant, scene, scheme, n, opts, err))
                     continue
@@ -459,7 +413,7 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
 
 
 def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nprocs=1, t_end=1.5, every=0.05,
-            lattice_kind="cubic", options=None, log=print, largest_schemes=None):
+            lattice_kind="cubic", options=None, log=print, largest_schemes=None, cache=None):
     """McNally, Lyra & Passy (2012) KH test in 2-D; n = particles per unit length
     in the rho = 1 layer (equal-mass rows, ``lattice_kind`` 'cubic' or 'hex'; the
     builder has no glass).  Records M(t) and the deviation from the reference
@@ -479,7 +433,7 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
             opts = _options(scheme, options, "mcnally", 2)
             try:
                 res = _run(scene, scheme, times, os.path.join(out, "runs", f"mcnally_n{n}_{_slug(scheme)}"),
-                           nprocs, opts, log)
+                           nprocs, opts, log, cache)
             except RunFailed as err:
                 records.append(_failed_record("mcnally", "2d", scene, scheme, n, opts, err))
                 continue
@@ -538,7 +492,7 @@ def square_metrics_nd(scene, snap0, snap, corner=0.05):
 
 
 def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1, times=(1.0, 2.0, 4.0),
-           lattice_kind="glass", options=None, corner=0.05, log=print):
+           lattice_kind="glass", options=None, corner=0.05, log=print, cache=None):
     """Hydrostatic square: ``variants`` = {'2d' | '3d': resolutions} (n =
     particles per unit length outside); metrics at ``times``."""
     variants = variants or {"2d": SQUARE_2D_N, "3d": SQUARE_3D_N}
@@ -555,7 +509,8 @@ def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nproc
                 opts = _options(scheme, options, "square", dim)
                 try:
                     res = _run(scene, scheme, list(times),
-                               os.path.join(out, "runs", f"square_{variant}_n{n}_{_slug(scheme)}"), nprocs, opts, log)
+                               os.path.join(out, "runs", f"square_{variant}_n{n}_{_slug(scheme)}"), nprocs, opts, log,
+                               cache)
                 except RunFailed as err:
                     records.append(_failed_record("square", variant, scene, scheme, n, opts, err))
                     continue
@@ -780,7 +735,6 @@ def _figures(records, out, log=print):
             continue
         n = max(r["n"] for r in rs)
         top = [r for r in rs if r["n"] == n]
-        tau = top[0]["tau_kh"]
         name = f"kh_{variant}_n{n}_maps.png"
         plots.density_maps(top, os.path.join(out, name),
                            f"KH sharp 4:1 setup, {variant}, n = {n} ({top[0]['N']} particles), gamma = 5/3",
@@ -870,12 +824,13 @@ def publish(records, out, figs, extra, doc):
 
 
 def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice_kind="glass", options=None,
-                   log=print, publish_to=None):
+                   log=print, publish_to=None, cache=None):
     """Run the selected tests ('sod', 'kh', 'mcnally', 'square' or 'all'),
     write the figures, validation.md and results.json into ``out``; returns the
     records.  ``ns`` overrides the resolutions of every selected test (all
     variants).  ``publish_to``: a document to fill with the tables and figures
-    (:func:`publish`)."""
+    (:func:`publish`).  ``cache``: a :class:`sphdi.run.RunCache` of finished
+    runs to read back instead of rerunning."""
     tests = TESTS if which == "all" else (which,)
     Path(out).mkdir(parents=True, exist_ok=True)
     records = []
@@ -884,19 +839,20 @@ def run_validation(which="all", ns=None, out="out/validation", nprocs=1, lattice
         log(f"{test}:")
         t0 = time.perf_counter()
         if test == "sod":
-            records += sod(ns or SOD_N, out=out, nprocs=nprocs, lattice_kind=lattice_kind, options=options, log=log)
+            records += sod(ns or SOD_N, out=out, nprocs=nprocs, lattice_kind=lattice_kind, options=options, log=log,
+                           cache=cache)
         elif test == "kh":
             variants = {v: (ns or d) for v, d in (("2d", KH_2D_N), ("slab", KH_SLAB_N), ("cube", KH_CUBE_N),
                                                   ("smooth", KH_SMOOTH_N))}
             records += kh(variants, schemes=SCHEMES, out=out, nprocs=nprocs, lattice_kind=lattice_kind,
-                          options=options, log=log)
+                          options=options, log=log, cache=cache)
         elif test == "mcnally":
             records += mcnally(ns or MCNALLY_N, schemes=SCHEMES, out=out, nprocs=nprocs, options=options, log=log,
-                               largest_schemes=MCNALLY_LARGEST_SCHEMES + ("sph/idealgas",))
+                               largest_schemes=MCNALLY_LARGEST_SCHEMES + ("sph/idealgas",), cache=cache)
         elif test == "square":
             variants = {"2d": ns or SQUARE_2D_N, "3d": ns or SQUARE_3D_N}
             records += square(variants, schemes=SCHEMES, out=out, nprocs=nprocs, lattice_kind=lattice_kind,
-                              options=options, log=log)
+                              options=options, log=log, cache=cache)
         else:
             raise ValueError(f"unknown test {test!r}; expected one of {TESTS} or 'all'")
         log(f"  {test} done in {time.perf_counter() - t0:.0f} s")

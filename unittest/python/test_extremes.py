@@ -12,7 +12,8 @@ import re
 import numpy as np
 import pytest
 
-from sphdi import extremes, extreme_scenes, sedov
+from sphdi import extremes, scenes
+from sphdi.exact import sedov
 
 
 # ---------------------------------------------------------------------------
@@ -52,7 +53,7 @@ def test_sedov_profile_jump_and_swept_mass(dim):
 # ---------------------------------------------------------------------------
 
 def test_sedov_scene_deposits_the_energy_kernel_weighted():
-    sc = extreme_scenes.sedov(n=32, dimension=3)
+    sc = scenes.sedov(n=32, dimension=3)
     background = sc.meta["p0"] / ((sc.gamma - 1) * sc.meta["rho"])
     assert np.sum(sc.mass * (sc.u - background)) == pytest.approx(1.0, rel=1e-12)
     assert 30 <= sc.meta["n_deposit"] <= 80
@@ -60,19 +61,19 @@ def test_sedov_scene_deposits_the_energy_kernel_weighted():
 
 
 def test_noh_and_blob_scenes():
-    noh = extreme_scenes.noh(n=20, dimension=2)
+    noh = scenes.noh(n=20, dimension=2)
     r = np.linalg.norm(noh.x[:, :2], axis=1)
     vr = np.sum(noh.v[:, :2] * noh.x[:, :2], axis=1) / np.maximum(r, 1e-12)
     assert r.max() < 1.0 and np.allclose(vr[r > 0], -1.0)
     assert noh.meta["rho_post"] == pytest.approx(16.0)
-    assert extreme_scenes.noh(n=8, dimension=3).meta["rho_post"] == pytest.approx(64.0)
-    blob = extreme_scenes.blob(n=32, dimension=3)
+    assert scenes.noh(n=8, dimension=3).meta["rho_post"] == pytest.approx(64.0)
+    blob = scenes.blob(n=32, dimension=3)
     assert np.linalg.norm(blob.x, axis=1).max() < 0.25
     assert blob.meta["front_speed"] == pytest.approx(3 * np.sqrt(5 / 3))
 
 
 def test_graded_disc_spans_three_decades():
-    sc = extreme_scenes.graded_disc(per_ring=32)
+    sc = scenes.graded_disc(per_ring=32)
     assert sc.meta["h_ratio"] > 900
     assert np.allclose(sc.pressure, 1.0)
 
@@ -204,7 +205,7 @@ def test_ill_conditioned_disph_volume_element_warns(out):
     uniform gas stay near 1 and do not warn."""
     from sphdi import run, scenes
 
-    blast = extreme_scenes.sedov(n=32, dimension=2)
+    blast = scenes.sedov(n=32, dimension=2)
     uniform = scenes.uniform(n=32, dimension=2, lattice_kind="hex", jitter=0.1, seed=5)
     for scene, extra, warns in ((blast, "", True), (blast, "exponent 0.1", False), (uniform, "", False)):
         case = extremes.run_steps(scene, "disph", 0, os.path.join(out, "runs", f"kappa_{scene.meta['name']}{extra.replace(' ', '')}"),

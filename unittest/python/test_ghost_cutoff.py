@@ -12,7 +12,7 @@ import re
 import numpy as np
 import pytest
 
-from sphdi import extremes, extreme_scenes
+from sphdi import extremes, scenes
 
 GROWN = re.compile(r"Fix disph/h: .* ghost cutoff 2 hcap = (\S+) \(grown (\d+) times in this run, (\d+) of them "
                    r"within a step\)")
@@ -42,11 +42,11 @@ def same_on_two_ranks(one, two):
 CASES = {
     # a 2-D ball of gas (802 particles) expanding into vacuum: h of the outer
     # particles grows 11-fold by t = 0.3; energy measured 7.2e-4
-    "vacuum 2-D": (lambda: extreme_scenes.blob(n=64, dimension=2, length=3.0), 0.3, 2e-3),
+    "vacuum 2-D": (lambda: scenes.blob(n=64, dimension=2, length=3.0), 0.3, 2e-3),
     # Sedov blasts in periodic boxes (1088 and 1728 particles); energy measured
     # 2.7e-3 and 4.7e-3 (the step is set by the hottest particles)
-    "blast 2-D": (lambda: extreme_scenes.sedov(n=32, dimension=2), 0.05, 5e-3),
-    "blast 3-D": (lambda: extreme_scenes.sedov(n=12, dimension=3), 0.1, 1e-2),
+    "blast 2-D": (lambda: scenes.sedov(n=32, dimension=2), 0.05, 5e-3),
+    "blast 3-D": (lambda: scenes.sedov(n=12, dimension=3), 0.1, 1e-2),
 }
 
 

@@ -2,14 +2,13 @@
 unmodified kspace solvers (Ewald/PPPM for periodic boxes, MSM for open ones),
 against slow references in sphdi.gravity; momentum, 1 vs 2 MPI ranks, error
 messages, restart, and the Evrard collapse with DISPH and SSPH at CI size."""
-import os
-
 import numpy as np
 import pytest
 
 import sphdi
 from mpi_run import lmp_mpi, ranks, read_last_dump
 from sphdi import gravity as gv
+from sphdi import lammps_data, scenes
 
 HYBRID = "hybrid sph charge"
 
@@ -244,8 +243,10 @@ def test_energy_tallies_per_atom_sum_to_total(periodic_reference):
 
 
 def _write_data(path, x, types, lo, hi):
-    gv.write_gravity_data(path, x, np.zeros_like(x), TYPE_MASS, types, np.ones(len(x)),
-                          np.ones(len(x)), list(zip(lo, hi)))
+    mass = np.array([TYPE_MASS[int(t)] for t in types])
+    scene = scenes.Scene(x, np.zeros_like(x), mass, 1.0 / mass, np.ones(len(x)), types, tuple(zip(lo, hi)), 3,
+                         (False,) * 3, gv.GAMMA)
+    lammps_data.write_data(path, scene, atom_style="hybrid sph charge")
 
 
 def _mpi_script(boundary, kspace, cut, steps, newton="on"):
@@ -412,10 +413,10 @@ def test_evrard_collapse_conserves_energy(tmp_path, scheme):
 
 def test_evrard_initial_potential_matches_direct_sum():
     """The potential energy LAMMPS tallies (pair grav/cut) is the reference N^2 sum."""
-    sc = gv.evrard_scene(300)
-    x, m = sc["x"], sc["mass"]
+    sc = scenes.evrard(300)
+    x, m = sc.x, sc.mass
     _, eref = gv.direct_gravity(x, m, 1.0, 0.1)
-    lmp = make_system(x, np.ones(sc["n"], int), {1: m[0]}, (-4, -4, -4), (4, 4, 4), "f f f",
+    lmp = make_system(x, np.ones(sc.n, int), {1: m[0]}, (-4, -4, -4), (4, 4, 4), "f f f",
                       "pair_style grav/cut 1.0 0.1 10\npair_coeff * *\nneigh_modify one 2000")
     _, e = run0_forces(lmp)
     lmp.close()

@@ -115,19 +115,13 @@ def test_two_gases_each_with_its_own_gamma(tmp_path, scheme):
         assert np.ptp(p) / p.mean() < 1e-9, "a pressure step at the contact of the two gases"
 
 
-def evrard_as_scene(n):
-    e = gravity.evrard_scene(n)
-    return scenes.Scene(e["x"], e["v"], e["mass"], e["u"], e["rho"], np.ones(e["n"], int), ((-4.0, 4.0),) * 3,
-                        3, (False, False, False), gravity.GAMMA, {"name": "evrard"}), e
-
-
 def test_run_with_gravity_gives_the_forces_of_the_gravity_driver(tmp_path):
     """The same particles through run.run(options.gravity) and through the
     Evrard input of sphdi.gravity (pair grav/cut over every pair): the same
     forces on every particle to round-off.  The smoothing lengths are solved to
     1e-12 in both (fix disph/h's default tolerance 1e-4 would leave differences
     of that order between two neighbor-list orders)."""
-    scene, e = evrard_as_scene(300)
+    scene = scenes.evrard(300)
     soft, tight = 0.1, "hmax 8.0 tol 1e-12"
     options = run.Options(nngb=50, viscosity=(1.0, 2.0), switch="balsara", extra_fix_h=tight,
                           extra_columns="fx fy fz", gravity=gravity.Gravity(soft, style="cut"))
@@ -141,9 +135,8 @@ def test_run_with_gravity_gives_the_forces_of_the_gravity_driver(tmp_path):
     ours = lammps_data.read_dump(tmp_path / "run" / "forces")[0]
     ref_dir = tmp_path / "driver"
     ref_dir.mkdir()
-    gravity.write_gravity_data(str(ref_dir / "evrard.data"), e["x"], e["v"], {1: e["mass"][0]}, np.ones(e["n"], int),
-                               e["mass"] * e["u"], e["rho"], ((-4.0, 4.0),) * 3)
-    ref_script = gravity.evrard_input("disph", softening=soft, n=e["n"], t_end=0.0, gravity="direct")
+    lammps_data.write_data(str(ref_dir / "evrard.data"), scene, atom_style="hybrid sph charge")
+    ref_script = gravity.evrard_input("disph", softening=soft, n=scene.n, t_end=0.0, gravity="direct")
     with open(ref_dir / "in.evrard", "w") as fh:
         fh.write(ref_script + f"fix h all disph/h 50 {tight}\nrun 0\n" + full)
     run.execute("in.evrard", str(ref_dir))

@@ -16,24 +16,9 @@ no particle crosses the box during the run, so "vacuum" means no particles.
 """
 import numpy as np
 
-from . import scenes
-from .scenes import Scene
-
-
-def _ball(dimension):
-    return 4.0 * np.pi / 3.0 if dimension == 3 else np.pi
-
-
-def _cubic_w(s):
-    """Cubic spline w(s) (support s < 2); W = sigma_D h^-D w."""
-    s = np.asarray(s, dtype=float)
-    return np.where(s < 1.0, 1.0 - 1.5 * s**2 + 0.75 * s**3,
-                    np.where(s < 2.0, 0.25 * (2.0 - s) ** 3, 0.0))
-
-
-def smoothing_length(number_density, nngb, dimension):
-    """h of the constraint V_D (2h)^D n = NNGB (support 2h, fix disph/h)."""
-    return 0.5 * (nngb / (_ball(dimension) * number_density)) ** (1.0 / dimension)
+from .. import sph
+from .base import Scene, lattice
+from .standard import square, uniform
 
 
 def _full_box(box, dimension, spacing):
@@ -72,16 +57,16 @@ def sedov(n=32, dimension=3, energy=1.0, rho=1.0, p0=1e-6, gamma=5.0 / 3.0, nngb
     :func:`sphdi.sedov.shock_time`).
     """
     _check_dimension(dimension)
-    nngb = float(nngb if nngb is not None else (50 if dimension == 3 else 20))
+    nngb = float(nngb if nngb is not None else sph.default_nngb(dimension))
     half = 0.5 * length
     box = [(-half, half)] * dimension
-    x = scenes.lattice(lattice_kind, n, box, dimension, seed=seed)
+    x = lattice(lattice_kind, n, box, dimension, seed=seed)
     count = len(x)
     volume = length**dimension
     mass = rho * volume / count
-    h_dep = smoothing_length(count / volume, nngb, dimension)
+    h_dep = sph.smoothing_length(count / volume, dimension, nngb)
     r = np.linalg.norm(x[:, :dimension], axis=1)
-    w = _cubic_w(r / h_dep)
+    w = sph.cubic_w(r / h_dep)
     u0 = p0 / ((gamma - 1.0) * rho)
     u = np.full(count, u0) + energy * w / (mass * w.sum())
     spacing = (volume / count) ** (1.0 / dimension)
@@ -109,11 +94,11 @@ def noh(n=64, dimension=2, radius=1.0, v0=1.0, rho=1.0, u0=1e-6, gamma=5.0 / 3.0
     gas only falls inwards).  Exact solution (Noh 1987), shock radius
     r_s = (gamma - 1) v0 t / 2, post-shock density rho ((gamma+1)/(gamma-1))^D
     (16 in 2-D, 64 in 3-D for gamma = 5/3), at rest with u = v0^2/2; ahead of
-    the shock rho (1 + v0 t / r)^(D-1); see :func:`noh_exact`.
+    the shock rho (1 + v0 t / r)^(D-1); see :func:`sphdi.exact.noh.profile`.
     """
     _check_dimension(dimension)
     box = [(-radius, radius)] * dimension
-    x = scenes.lattice(lattice_kind, n, box, dimension, seed=seed)
+    x = lattice(lattice_kind, n, box, dimension, seed=seed)
     r = np.linalg.norm(x[:, :dimension], axis=1)
     keep = r < radius
     x, r = x[keep], r[keep]
@@ -135,17 +120,6 @@ def noh(n=64, dimension=2, radius=1.0, v0=1.0, rho=1.0, u0=1e-6, gamma=5.0 / 3.0
                  np.ones(count, dtype=int), full, dimension, (True, True, True), gamma, meta)
 
 
-def noh_exact(r, t, meta):
-    """Density of the Noh solution at radii r and time t (dict rho, r_shock)."""
-    dim, rho0, v0, gamma = meta["dimension"], meta["rho"], meta["v0"], meta["gamma"]
-    r = np.asarray(r, dtype=float)
-    rs = 0.5 * (gamma - 1.0) * v0 * t
-    with np.errstate(divide="ignore"):
-        pre = rho0 * (1.0 + v0 * t / np.maximum(r, 1e-300)) ** (dim - 1)
-    post = rho0 * ((gamma + 1.0) / (gamma - 1.0)) ** dim
-    return dict(rho=np.where(r < rs, post, pre), r_shock=rs)
-
-
 # ---------------------------------------------------------------------------
 # Free surface
 # ---------------------------------------------------------------------------
@@ -164,7 +138,7 @@ def blob(n=32, dimension=3, radius=0.25, rho=1.0, pressure=1.0, gamma=5.0 / 3.0,
     """
     _check_dimension(dimension)
     box = [(-radius, radius)] * dimension
-    x = scenes.lattice(lattice_kind, n, box, dimension, seed=seed)
+    x = lattice(lattice_kind, n, box, dimension, seed=seed)
     number_density = len(x) / (2.0 * radius) ** dimension
     x = x[np.linalg.norm(x[:, :dimension], axis=1) < radius]
     count = len(x)
@@ -201,14 +175,14 @@ def square_contrast(n=32, density_ratio=10.0, mode="mass", pressure=2.5, rho_out
     mass ratio (its pressure sum does not see the masses).
     """
     if mode == "spacing":
-        sc = scenes.square(n=n, dimension=2, density_ratio=density_ratio, side=side, rho_out=rho_out,
+        sc = square(n=n, dimension=2, density_ratio=density_ratio, side=side, rho_out=rho_out,
                            pressure=pressure, gamma=gamma, lattice_kind=lattice_kind, jitter=jitter,
                            seed=seed)
         sc.meta.update(mode="spacing", name="square_spacing")
         return sc
     if mode != "mass":
         raise ValueError(f"unknown mode {mode!r} (use 'mass' or 'spacing')")
-    x = scenes.lattice(lattice_kind, n, [(0.0, 1.0), (0.0, 1.0)], 2, jitter=jitter, seed=seed)
+    x = lattice(lattice_kind, n, [(0.0, 1.0), (0.0, 1.0)], 2, jitter=jitter, seed=seed)
     x[:, :2] = np.mod(x[:, :2], 1.0)
     lo, hi = 0.5 - 0.5 * side, 0.5 + 0.5 * side
     inner = np.all((x[:, :2] > lo) & (x[:, :2] < hi), axis=1)
@@ -274,7 +248,7 @@ def glass_box(n=16, dimension=3, rho=1.0, pressure=1.0, gamma=5.0 / 3.0, lattice
               jitter=0.0, seed=0):
     """Uniform gas at rest in the unit periodic box (:func:`sphdi.scenes.uniform`),
     by default on a relaxed glass; the long-run test of a settled state."""
-    sc = scenes.uniform(n=n, dimension=dimension, rho=rho, pressure=pressure, gamma=gamma,
+    sc = uniform(n=n, dimension=dimension, rho=rho, pressure=pressure, gamma=gamma,
                         lattice_kind=lattice_kind, jitter=jitter, seed=seed)
     sc.meta["name"] = f"glass{dimension}d"
     return sc
