@@ -237,11 +237,12 @@ def input_script(scene, scheme, times, data_file="scene.data", options=None):
         energy = "variable etotal equal ke+c_ethermal\n"
     else:  # with the gravitational potential energy
         energy = "compute epot all pe\nvariable etotal equal ke+c_ethermal+c_epot\n"
+    extra_thermo = f" {options.extra_thermo}" if options.extra_thermo else ""
     text += f"""compute rho all sph/rho/atom
 compute e all sph/e/atom
 compute ethermal all reduce sum c_e
 variable t equal time
-{energy}thermo_style custom step v_t dt ke c_ethermal v_etotal{f" {options.extra_thermo}" if options.extra_thermo else ""}
+{energy}thermo_style custom step v_t dt ke c_ethermal v_etotal{extra_thermo}
 thermo_modify norm no flush yes
 thermo {options.thermo_every}
 neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
@@ -516,7 +517,7 @@ class RunCache:
                 saved = json.load(fh)
             if saved.pop("digests") != self._digests(workdir, script_name):
                 return None
-            return Process(**saved, cached=True)
+            return Process(**dict(saved, cached=True))
         except (OSError, ValueError, KeyError, TypeError):
             return None
 
@@ -689,11 +690,3 @@ def pressure(snapshot, scene):
     from .analysis import snapshot as particles
 
     return particles(snapshot, scene).require("P").P
-
-
-def mass_by_type(scene):
-    """The particle mass of every type, indexed by type (entry 0 unused)."""
-    out = np.zeros(int(scene.type.max()) + 1)
-    for t in np.unique(scene.type):
-        out[int(t)] = scene.mass[scene.type == t][0]
-    return out

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from sphdi import analysis, gravity, lammps_data, plots, run, scenes, validate
+from sphdi import analysis, gravity, lammps_data, plots, run, scenes
 
 
 def uniform_2d(n=8):
@@ -39,6 +39,28 @@ def test_a_run_of_a_fixed_number_of_steps_with_extra_thermo_columns(tmp_path):
     with open(os.path.join(str(tmp_path), "log.lammps")) as fh:
         header = [line.split() for line in fh if line.startswith("   Step")]
     assert header[-1][-2:] == ["f_h[8]", "f_h[9]"]
+
+
+def test_a_finished_run_is_read_back_from_the_cache_not_rerun(tmp_path):
+    """run.run with a RunCache: the same scene and input in the same directory is
+    the earlier run read back (its snapshots and wall time, no new log); another
+    input, or the same one without a cache, runs again; a run directory whose
+    dumps are gone runs again too."""
+    workdir, cache, times = str(tmp_path), run.RunCache(), [0.05]
+    log = os.path.join(workdir, "log.lammps")
+    first = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    stamp = os.stat(log).st_mtime_ns
+    again = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns == stamp and again.wall == first.wall
+    np.testing.assert_array_equal(again.snapshots[-1]["x"], first.snapshots[-1]["x"])
+    for name in os.listdir(workdir):
+        if name.startswith("dump.t."):
+            os.remove(os.path.join(workdir, name))
+    rerun = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns != stamp and len(rerun.snapshots) == 2
+    stamp = os.stat(log).st_mtime_ns
+    run.run(uniform_2d(), "disph", times, workdir, options=run.Options(cfl=0.2, progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns != stamp
 
 
 def test_a_forced_courant_warning_is_reported_once_with_its_count(tmp_path, capsys):
@@ -203,7 +225,7 @@ def test_sod_profiles_and_metrics_of_a_users_snapshot(tmp_path):
     # a dump-like dict (c_rho, c_e = m u): the pressure comes from the scene's gamma
     dump_like = dict(x=x, y=scene.x[:, 1], vx=exact["u"], type=scene.type, c_rho=exact["rho"],
                      c_e=scene.mass * exact["e"])
-    m = validate.sod_metrics(scene, dump_like, t)
+    m = analysis.sod_metrics(scene, dump_like, t)
     assert m["l1_p"] == pytest.approx(col["l1_p"], abs=1e-12)
 
 
