@@ -55,6 +55,7 @@ def build_commit(rev, out):
     Variant that runs it: the wheel's lmp binary with LAMMPS_PLUGIN_PATH set to
     that build (so the plugin of this tree is not loaded)."""
     import lammps
+
     from sphdi import _plugin
 
     repo = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
@@ -178,7 +179,7 @@ def cost_table(out, sizes, repeats, steps, nngb, hcp_size):
     for n_left, kind in cases:
         scene = tube(n_left, kind)
         samples = {s: [] for s in SCHEMES}
-        for rep in range(repeats):
+        for _ in range(repeats):
             for scheme in SCHEMES:
                 samples[scheme].append(time_run(
                     scene, scheme, f"{out}/cost/{kind}{n_left}/{scheme.replace('/', '_')}", nngb, steps))
@@ -193,7 +194,7 @@ def mpi_table(out, n_left, repeats, steps, nngb):
     rows = []
     for scheme in ("disph",):
         loops = {1: [], 2: []}
-        for rep in range(repeats):
+        for _ in range(repeats):
             for nprocs in (1, 2):
                 r = time_run(scene, scheme, f"{out}/mpi/np{nprocs}", nngb, steps, nprocs=nprocs)
                 loops[nprocs].append(r["loop"])
@@ -214,7 +215,7 @@ def compare(out, revs, sizes, repeats, steps, nngb, hcp_size):
         scene = tube(n_left, kind)
         for scheme in ("disph", "ssph"):
             samples = [[] for _ in variants]
-            for rep in range(repeats):
+            for _ in range(repeats):
                 for k, variant in enumerate(variants):
                     samples[k].append(time_run(scene, scheme, f"{out}/compare/runs/{kind}{n_left}/"
                                                f"{scheme}/{k}", nngb, steps, variant=variant))
@@ -307,14 +308,12 @@ def square_pareto(out, sizes):
     """The 2-D hydrostatic square (rho 4 | 1, P = 2.5, gamma 1.4 so that
     sph/idealgas takes part) at several resolutions, to t = 2: corner loss
     (1 - corner retention) and L1(P - 2.5) against wall time for each scheme."""
-    from sphdi import validate
-
     points = []
     for n in sizes:
         sq = scenes.square(n=n, dimension=2, gamma=SQUARE_GAMMA)
         for scheme in SCHEMES:
             res = run.run(sq, scheme, [SQUARE_T], f"{out}/square/{n}/{scheme.replace('/', '_')}")
-            m = validate.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
+            m = analysis.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
             points.append(dict(scheme=scheme, n_out=n, n=sq.n, wall=res.wall, steps=res.steps,
                                t=res.snapshots[-1]["time"], corner_loss=1.0 - m["corner_retention"],
                                p_l1=m["p_l1"]))
@@ -357,7 +356,8 @@ def markdown(results):
              "disph/h's list per step (sph/idealgas: LAMMPS' reneighborings) and the mean h",
              "evaluations per particle and step; the glass the package starts from, the hcp",
              "lattice as an extra row.", "",
-             "| N | lattice | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm | Output | builds/step | h evals |",
+             "| N | lattice | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm "
+             "| Output | builds/step | h evals |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results["cost"]:
         s = r["split_us"]

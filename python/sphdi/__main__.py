@@ -104,10 +104,8 @@ def build_scene(name, n, dimension=None, lattice_kind="glass"):
         if name == "kh":
             scene = scenes.kelvin_helmholtz("seed", n=n, dimension=dimension or 2, lattice_kind=lattice_kind)
         else:
-            from .validate import KH_SLAB_THICKNESS
-
             scene = scenes.kelvin_helmholtz("seed", n=n, dimension=3, lattice_kind=lattice_kind,
-                                            slab_thickness=KH_SLAB_THICKNESS if name == "kh-slab" else None)
+                                            slab_thickness=scenes.KH_SLAB_THICKNESS if name == "kh-slab" else None)
         tau = scene.meta["tau_kh"]
         return scene, [0.5 * tau * k for k in range(1, 7)]
     if name == "mcnally":
@@ -125,7 +123,6 @@ def build_scene(name, n, dimension=None, lattice_kind="glass"):
 def write_scene(name, n, output, dimension=None, lattice_kind="glass", scripts=False, options=None):
     """Write the data file (and the input scripts); returns the paths written."""
     from . import lammps_data, run
-
     from .validate import default_options
 
     scene, times = build_scene(name, n, dimension, lattice_kind)
@@ -180,7 +177,7 @@ def print_metrics(name, n, dumps, t=None, dimension=None, lattice_kind="glass"):
     """Print the validation metrics of the snapshots in dump files of the scene
     ``name``, in time order (each snapshot's ITEM: TIME, else ``t`` or the scene's
     last output time)."""
-    from . import lammps_data, validate
+    from . import analysis, lammps_data
 
     scene, times = build_scene(name, n, dimension, lattice_kind)
     snaps = [dict(s, file=d) for d in dumps for s in lammps_data.read_dump(d)]
@@ -191,15 +188,15 @@ def print_metrics(name, n, dumps, t=None, dimension=None, lattice_kind="glass"):
     labels = [f"{s['file']} (t={s['time']:g})" for s in snaps]
     if name == "sod":
         for label, s in zip(labels, snaps):
-            m = validate.sod_metrics(scene, s, s["time"])
+            m = analysis.sod_metrics(scene, s, s["time"])
             print(f"{label}: L1(rho)={m['l1_rho']:.4f} L1(P)={m['l1_p']:.4f} L1(vx)={m['l1_vx']:.4f} "
                   f"blip={m['blip']:.3f} P_plateau={m['rarefaction_plateau']:.3f} (exact {m['p_star']:.3f})")
     elif name in ("kh", "kh-slab", "kh-cube", "mcnally"):
-        for label, M in zip(labels, validate.kh_amplitudes(scene, snaps)):
+        for label, M in zip(labels, analysis.kh_amplitudes(scene, snaps)):
             print(f"{label}: M={M:.5f}")
     elif name in ("square", "square-3d"):
         for label, s in zip(labels[1:], snaps[1:]):
-            m = validate.square_metrics_nd(scene, snaps[0], s)
+            m = analysis.square_metrics_nd(scene, snaps[0], s)
             print(f"{label}: " + " ".join(f"{k}={v:.4g}" for k, v in m.items()))
     else:
         raise ValueError(f"no metrics for scene {name!r}")
@@ -239,7 +236,8 @@ def run_target(target, n=None, scheme="disph", times=None, out=None, nprocs=1, d
 
 
 # subcommands whose options their own module parses: name -> module of sphdi
-DELEGATED = {"extremes": "extremes", "gravity": "gravity", "cosmo-ics": "cosmo_scenes", "linear-growth": "linear_growth", "pancake": "pancake"}
+DELEGATED = {"extremes": "extremes", "gravity": "gravity", "cosmo-ics": "cosmo_scenes",
+             "linear-growth": "linear_growth", "pancake": "pancake"}
 
 
 def build_parser():
@@ -283,7 +281,8 @@ def build_parser():
     p.add_argument("--n", type=int, nargs="+", help="resolutions (override the defaults of every selected test)")
     p.add_argument("--out", default="out/validation", help="directory of runs, tables and figures")
     p.add_argument("--reuse", action="store_true",
-                   help="reuse finished runs in OUT/runs whose input, data and dumps match (not after a plugin rebuild)")
+                   help="reuse finished runs in OUT/runs whose input script and data file match (not after a "
+                        "plugin rebuild)")
     p.add_argument("--publish", metavar="DOC",
                    help="also fill DOC's generated block with the tables and copy the figures beside it "
                         "(make validate: doc/validation.md)")

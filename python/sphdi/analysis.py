@@ -8,6 +8,11 @@ Contents
 * Kelvin-Helmholtz mode amplitude (McNally, Lyra & Passy 2012, ApJS 201, 18,
   definition quoted in their reference table) and the KH growth time.
 * Hydrostatic-square shape metrics (the hydrostatic test of Saitoh & Makino 2013).
+* The metrics of the validation tests (:mod:`sphdi.validate`): :func:`sod_metrics`,
+  :func:`kh_amplitudes`, :func:`growth_rate`, :func:`square_metrics_nd`.
+* The metrics of the stability envelope (:mod:`sphdi.extremes`): a kernel mass
+  density the same for every scheme, the conditioning 1/(n dV), binned profiles
+  and their peak, the energy error of a run, nearest-neighbor distances.
 * Zel'dovich pancake: errors against the exact solution before the caustic
   (:func:`zeldovich_errors`), shock and central entropy after it (:func:`pancake_shock`).
 * :class:`Snapshot` / :func:`snapshot`: the particles at one time by name, made
@@ -27,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import sph
 from .exact.riemann import exact_riemann, sod_tube_exact  # noqa: F401  (part of this module's interface)
 
 # ---------------------------------------------------------------------------
@@ -100,7 +106,8 @@ def snapshot(data, scene=None, gamma=None, mass=None):
 
     Missing quantities come from ``scene`` (mass and gamma per type) or from
     ``mass`` / ``gamma``; P = (gamma_t - 1) rho u wherever gamma and u are
-    known (the pressure at the snapshot's time), else the data's own P.  What cannot be had is None (:meth:`Snapshot.require` names it)."""
+    known (the pressure at the snapshot's time), else the data's own P.  What cannot be had is None
+    (:meth:`Snapshot.require` names it)."""
     if isinstance(data, Snapshot):
         return data
     if not isinstance(data, dict):
@@ -140,6 +147,227 @@ def snapshot(data, scene=None, gamma=None, mass=None):
         box = scene.box
     return Snapshot(x, v, rho, u, None if p is None else np.asarray(p, dtype=float), ptype, m, data.get("time"),
                     None if box is None else tuple(tuple(float(b) for b in row[:2]) for row in box))
+
+
+# ---------------------------------------------------------------------------
+# Metrics of the validation tests (sphdi.validate): Sod, Kelvin-Helmholtz, square
+# ---------------------------------------------------------------------------
+
+
+def sod_metrics(scene, data, t=None, nngb=None):
+    """Errors of one Sod snapshot against the exact solution (whole mirrored tube).
+
+    ``data``: the snapshot, any form :func:`snapshot` reads (a run's snapshot, a
+    dump, a user's arrays); ``t``: its time (default: the snapshot's own);
+    ``scene``: the Sod scene (its states and particle mass).
+
+    L1(q) = mean over all particles of |q_i - q_exact(x_i)| for q = rho, P, vx
+    (:func:`l1_error`); the pressure blip is :func:`contact_blip` over both
+    contacts (|x|), within one smoothing length of the low-density side of the
+    contact, h_c (from the exact post-shock density rho*_R and NNGB), of the exact
+    contact position.
+    """
+    snap = snapshot(data, scene).require("P", *(("time",) if t is None else ()))
+    t = snap.time if t is None else t
+    x, p = snap.x[:, 0], snap.P
+    exact = sod_tube_exact(x, t, scene.meta)
+    folded = sod_tube_exact(np.abs(x), t, scene.meta)
+    h_c = sph.smoothing_length(folded["rho_star_r"] / scene.mass[0], scene.dimension, nngb)
+    # exact profile on a fine grid for l1_error's interpolation
+    grid = np.linspace(-1.0, 1.0, 20001)[:-1]
+    ex_grid = sod_tube_exact(grid, t, scene.meta)
+    return dict(
+        l1_rho=l1_error(x, snap.rho, grid, ex_grid["rho"]),
+        l1_p=l1_error(x, p, grid, ex_grid["p"]),
+        l1_vx=l1_error(x, snap.v[:, 0], grid, ex_grid["u"]),
+        blip=contact_blip(np.abs(x), p, t, folded, h_c),
+        blip_halfwidth=float(h_c),
+        p_star=float(exact["p_star"]), x_contact=float(folded["x_contact"]),
+        rarefaction_plateau=_plateau(np.abs(x), p, folded),
+        star_density=_plateau(np.abs(x), snap.rho, folded),
+        rho_star=float(exact["rho_star_l"]),
+        # the pressure of the right star state (contact to shock) against the left one's
+        contact_step=(_plateau(np.abs(x), p, folded, ("x_contact", "x_shock_r"))
+                      - _plateau(np.abs(x), p, folded)) / float(exact["p_star"]),
+    )
+
+
+def _plateau(x, p, exact, region=("x_tail_l", "x_contact")):
+    """Median of ``p`` (P, or rho) over the particles in the middle half of a
+    region of the exact solution: by default between the rarefaction tail and
+    the contact (the left, dense star state), a check of the rarefaction plateau."""
+    lo, hi = exact[region[0]], exact[region[1]]
+    span = hi - lo
+    sel = (x > lo + 0.25 * span) & (x < hi - 0.25 * span)
+    return float(np.median(p[sel])) if sel.any() else float("nan")
+
+
+def kh_amplitudes(scene, snapshots):
+    """Mode amplitude of every snapshot: McNally's definition for the McNally
+    scene, its generalisation (wavelength 0.5, interfaces at y = 0.25, 0.75) for
+    the sharp 4:1 setup; particle volumes m / rho.  ``snapshots``: any forms
+    :func:`snapshot` reads."""
+    out = []
+    for data in snapshots:
+        s = snapshot(data, scene).require("mass")
+        volume = s.mass / s.rho
+        x, y, vy = s.x[:, 0], s.x[:, 1], s.v[:, 1]
+        if scene.meta.get("variant") == "mcnally":
+            out.append(kh_mode_amplitude_mcnally(x, y, vy, volume))
+        else:
+            out.append(kh_mode_amplitude(x, y, vy, volume, scene.meta["wavelength"],
+                                                  scene.meta["y_interfaces"]))
+    return np.array(out)
+
+
+def growth_rate(t, M, window):
+    """Largest e-folding rate of M over any time interval of length ``window``
+    (log-slope between samples), in 1/time."""
+    t, M = np.asarray(t), np.asarray(M)
+    best = -np.inf
+    for i in range(len(t)):
+        j = np.searchsorted(t, t[i] + window - 1e-12)
+        if j < len(t):
+            best = max(best, np.log(M[j] / M[i]) / (t[j] - t[i]))
+    return float(best)
+
+
+def square_metrics_nd(scene, snap0, snap, corner=0.05):
+    """The shape metrics of :func:`square_metrics` in D dimensions
+    (the same definitions with 2^D corner boxes; equal to it in 2-D).  ``snap0``,
+    ``snap``: the initial and a later snapshot, any forms
+    :func:`snapshot` reads."""
+    dim = scene.dimension
+    side, center = scene.meta["side"], np.asarray(scene.meta["center"])
+    half = 0.5 * side
+    snap0, snap = snapshot(snap0, scene), snapshot(snap, scene).require("P")
+    inner0 = snap0.type == 1
+
+    def offsets(s):
+        d = s.x[:, :dim] - center
+        return d - np.round(d)
+
+    def corner_index(d):
+        inside_c = np.all((np.abs(d) < half) & (np.abs(d) > half - corner), axis=1)
+        idx = np.sum((d > 0) * (2 ** np.arange(dim)), axis=1)
+        return np.where(inside_c, idx, -1)
+
+    d0, d1 = offsets(snap0), offsets(snap)
+    inside = np.all(np.abs(d1) < half, axis=1)
+    start = np.where(inner0, corner_index(d0), -1)
+    sel = start >= 0
+    v = snap.v[:, :dim]
+    p = snap.P
+    return dict(inside_fraction=float(np.mean(inside[inner0])),
+                corner_retention=float(np.mean(corner_index(d1)[sel] == start[sel])),
+                outer_intruders=int(np.count_nonzero(inside & ~inner0)),
+                v_rms=float(np.sqrt(np.mean(np.sum(v * v, axis=1)))),
+                p_l1=float(np.mean(np.abs(p - scene.meta["pressure"]))),
+                corner_particles=int(np.count_nonzero(sel)))
+
+
+# ---------------------------------------------------------------------------
+# Metrics of the stability envelope (sphdi.extremes): dumps with the columns
+# of compute disph/atom (c_st[1] = h, c_st[2] = n)
+# ---------------------------------------------------------------------------
+
+
+def mass_by_type(scene):
+    """The particle mass of every type of ``scene``, indexed by type (entry 0 unused)."""
+    out = np.zeros(int(scene.type.max()) + 1)
+    for t in np.unique(scene.type):
+        out[int(t)] = scene.mass[scene.type == t][0]
+    return out
+
+
+def positions(snapshot, dimension):
+    """(N, dimension) positions of a dump."""
+    return np.column_stack([snapshot[c] for c in "xyz"[:dimension]])
+
+
+def radius(snapshot, dimension, center=0.0):
+    """Distance of every particle of a dump from ``center``."""
+    return np.linalg.norm(positions(snapshot, dimension) - center, axis=1)
+
+
+def _periodic_tree(snapshot, scene):
+    """A k-d tree of a dump's positions in the periodic box of ``scene`` (shifted
+    to [0, size)); returns (tree, positions, box size)."""
+    from scipy.spatial import cKDTree
+
+    dim = scene.dimension
+    lo = np.array([b[0] for b in scene.box[:dim]])
+    size = np.array([b[1] - b[0] for b in scene.box[:dim]])
+    pos = np.mod(positions(snapshot, dim) - lo, size)
+    pos[pos >= size] = 0.0
+    return cKDTree(pos, boxsize=size), pos, size
+
+
+def kernel_density(snapshot, scene):
+    """rho_i = sum_j m_j W(r_ij, h_i) (cubic spline, support 2 h_i, j = i included)
+    with the h_i of the run (dump column c_st[1]): a mass density computed the
+    same way for every scheme, from where the particles are."""
+    dim = scene.dimension
+    tree, pos, size = _periodic_tree(snapshot, scene)
+    mass = mass_by_type(scene)[snapshot["type"].astype(int)]
+    h = snapshot["c_st[1]"]
+    sigma = sph.cubic_sigma(dim)
+    rho = np.empty(len(pos))
+    for i, nb in enumerate(tree.query_ball_point(pos, 2.0 * h)):
+        d = pos[nb] - pos[i]
+        d -= size * np.round(d / size)
+        s = np.linalg.norm(d, axis=1) / h[i]
+        w = sph.cubic_w(s)
+        rho[i] = sigma / h[i] ** dim * np.sum(mass[nb] * w)
+    return rho
+
+
+def conditioning(snapshot, scene):
+    """kappa_i = 1/(n_i dV_i) = rho_i/(m_i n_i): the inverse number density against
+    the scheme's volume element dV_i = m_i/rho_i (1 for equal-mass SSPH; DISPH
+    departs from 1 at contacts, by up to ~2 at ratio 10-100, and by decades where
+    cold particles sit next to hot ones).  Returns max kappa."""
+    mass = mass_by_type(scene)[snapshot["type"].astype(int)]
+    return float(np.max(snapshot["c_rho"] / (mass * snapshot["c_st[2]"])))
+
+
+def binned(r, q, edges, stat=np.mean):
+    """(centres, value) of q in the bins of r (empty bins dropped)."""
+    idx = np.digitize(r, edges) - 1
+    centres, values = [], []
+    for b in range(len(edges) - 1):
+        sel = idx == b
+        if sel.any():
+            centres.append(0.5 * (edges[b] + edges[b + 1]))
+            values.append(stat(q[sel]))
+    return np.array(centres), np.array(values)
+
+
+def peak_position(x, y):
+    """Position of the maximum of y(x), refined by the parabola through the
+    largest sample and its two neighbors (x equally spaced)."""
+    k = int(np.argmax(y))
+    if 0 < k < len(y) - 1:
+        y0, y1, y2 = y[k - 1:k + 2]
+        curvature = y0 - 2.0 * y1 + y2
+        if curvature < 0:
+            return float(x[k] + 0.5 * (y0 - y2) / curvature * (x[k + 1] - x[k]))
+    return float(x[k])
+
+
+def energy_error(thermo):
+    """max |E(t) - E(0)| / E(0) of kinetic + thermal energy over the thermo output."""
+    if not thermo or len(thermo.get("etotal", [])) == 0:
+        return float("nan")
+    e = thermo["etotal"]
+    return float(np.max(np.abs(e - e[0])) / abs(e[0]))
+
+
+def nearest_neighbor_distance(snapshot, scene):
+    """Distance of every particle of a dump to its nearest neighbor (periodic box of ``scene``)."""
+    tree, pos, _ = _periodic_tree(snapshot, scene)
+    d, _ = tree.query(pos, k=2)
+    return d[:, 1]
 
 
 # ---------------------------------------------------------------------------

@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-from . import lammps_data, run
+from . import analysis, lammps_data, run
 from .scenes.evrard import GAMMA, evrard
 
 # ---------------------------------------------------------------------------
@@ -382,12 +382,6 @@ def run_evrard(workdir, n=4000, scheme="disph", nprocs=1, seed=1, executable=Non
     return thermo
 
 
-def energy_drift(thermo):
-    """max |E(t) - E(0)| / |E(0)| of the total energy."""
-    e = thermo["etotal"]
-    return float(np.max(np.abs(e - e[0])) / abs(e[0]))
-
-
 def max_compression_time(thermo):
     """Time of the minimum of the potential energy (maximum compression)."""
     return float(thermo["time"][np.argmin(thermo["egrav"])])
@@ -410,7 +404,7 @@ def _plot(results, path):
         ax.set_xlabel("t")
         ax.set_ylabel("energy")
         ax.set_title(f"Evrard collapse, {scheme}, N = {th['n']}, "
-                     f"|dE|/E = {100 * energy_drift(th):.2f}%")
+                     f"|dE|/E = {100 * analysis.energy_error(th):.2f}%")
         ax.legend(loc="center right", fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -468,7 +462,7 @@ def main(argv=None):
                             t_end=args.t, gravity=args.gravity, dt_keywords=args.dt_keywords)
             results[scheme] = th
             print(f"{scheme}: N = {th['n']}, {int(th['step'][-1])} steps, wall {th['wall']:.0f} s, "
-                  f"energy drift {100 * energy_drift(th):.3f}%, max compression at t = "
+                  f"energy drift {100 * analysis.energy_error(th):.3f}%, max compression at t = "
                   f"{max_compression_time(th):.3f}", flush=True)
         _write_outputs(results, args.out, {"softening": soft, "gravity": args.gravity})
     return 0
@@ -478,7 +472,7 @@ def _write_outputs(results, out, extra):
     os.makedirs(out, exist_ok=True)
     _plot(results, os.path.join(out, "evrard_energy.png"))
     summary = {s: dict({"n": int(th["n"]), "steps": int(th["step"][-1]), "wall_s": th["wall"],
-                        "energy_drift": energy_drift(th),
+                        "energy_drift": analysis.energy_error(th),
                         "t_max_compression": max_compression_time(th),
                         "e_total_initial": float(th["etotal"][0]),
                         "e_total_final": float(th["etotal"][-1]),

@@ -1,7 +1,8 @@
 """Figures of the validation (matplotlib, Agg backend), in the spirit of those of
 Saitoh & Makino (2013): Sod profiles against the exact solution for each scheme side by side,
 density maps of the Kelvin-Helmholtz and hydrostatic-square tests, and the KH
-mode amplitude against time.
+mode amplitude against time; and the figures of the stability envelope
+(:mod:`sphdi.extremes`: Sedov, Noh, contacts, vacuum, pairing, graded disc).
 
 :func:`sod_profiles` and :func:`density_maps` take a user's own snapshots (any
 form :func:`sphdi.analysis.snapshot` reads: a run's snapshot, a dump, arrays)
@@ -16,14 +17,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import analysis  # noqa: E402
+from .exact import noh, sedov  # noqa: E402
 
 COLORS = {"disph": "tab:blue", "ssph": "tab:red", "sph/idealgas": "tab:green"}
 LABELS = {"disph": "DISPH (pair disph disph)", "ssph": "SSPH (pair disph ssph)",
           "sph/idealgas": "sph/idealgas (LAMMPS SPH)"}
 
 
-def _save(fig, path):
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+def _save(fig, path, dpi=110):
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return str(path)
 
@@ -65,10 +67,8 @@ def sod_profiles(runs, path, title=None, scene=None, t=None):
     coloured line their mean in bins of 1/n_left, black the exact solution.
 
     Returns {"path": the PNG, "columns": one dict per column with label, t,
-    the metrics of :func:`sphdi.validate.sod_metrics`, and "binned": {"x": bin
+    the metrics of :func:`sphdi.analysis.sod_metrics`, and "binned": {"x": bin
     centres, "rho", "P", "vx": binned means}}."""
-    from . import validate
-
     if _is_record_list(runs):
         columns = [dict(label=LABELS.get(r["scheme"], r["scheme"]), scheme=r["scheme"], scene=r["_scene"],
                         snap=r["_snapshot"], t=r["t"], metrics=r, wall=r.get("wall"))
@@ -83,7 +83,7 @@ def sod_profiles(runs, path, title=None, scene=None, t=None):
             if t_col is None:
                 raise ValueError(f"the time of snapshot {label!r} is unknown: give t=")
             columns.append(dict(label=label, scheme=label, scene=scene, snap=snap, t=t_col,
-                                metrics=validate.sod_metrics(scene, snap, t_col), wall=None))
+                                metrics=analysis.sod_metrics(scene, snap, t_col), wall=None))
     fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.0), sharex=True, squeeze=False)
     out = {"path": None, "columns": []}
     for col, c in enumerate(columns):
@@ -302,3 +302,136 @@ def pancake_profiles(profiles, path):
     axes[0, 0].legend(fontsize=7, markerscale=3)
     fig.suptitle("Zel'dovich pancake (Einstein-de Sitter, 64 Mpc/h, z_c = 1, T_i = 100 K)")
     return _save(fig, path)
+
+
+# ---------------------------------------------------------------------------
+# Figures of the stability envelope (sphdi.extremes): ``entries`` are the
+# tuples its cases append to ``figures``
+# ---------------------------------------------------------------------------
+
+
+def sedov_blast(entries, path):
+    """The Sedov-Taylor density profiles of :func:`sphdi.extremes.sedov_case`, one panel per dimension and scheme."""
+    dims = sorted({e[1] for e in entries})
+    labels = []
+    for e in entries:
+        if e[2] not in labels:
+            labels.append(e[2])
+    fig, axes = plt.subplots(len(dims), len(labels), figsize=(4.0 * len(labels), 3.4 * len(dims)),
+                             squeeze=False, sharey="row")
+    for e in entries:
+        _, dim, label, rc, rho_b, r, rho_k, rho_int, t, scene = e
+        ax = axes[dims.index(dim), labels.index(label)]
+        ax.plot(r, rho_int, ",", color="0.75", rasterized=True, label="scheme's own rho")
+        ax.plot(r, rho_k, ",", color="0.4", rasterized=True)
+        ax.plot(rc, rho_b, "b-", lw=1.2, label="kernel mass density, binned")
+        grid = np.linspace(1e-3, 0.5, 600)
+        ax.plot(grid, sedov.profile(grid, t, dimension=dim, gamma=scene.gamma)["rho"], "k-", lw=0.8,
+                label="self-similar")
+        ax.set_ylim(0, 5.0)
+        ax.set_xlim(0, 0.5)
+        ax.set_title(f"{dim}-D {label}, N = {scene.n}", fontsize=9)
+        ax.set_xlabel("r")
+    done = {(e[1], e[2]) for e in entries}
+    for dim in dims:
+        for label in labels:
+            if (dim, label) not in done:
+                ax = axes[dims.index(dim), labels.index(label)]
+                ax.text(0.5, 0.5, f"{dim}-D {label}:\nthe run stopped\n(see the table)", ha="center",
+                        va="center", transform=ax.transAxes, fontsize=9)
+                ax.set_xticks([])
+                ax.set_yticks([])
+    axes[0, 0].set_ylabel("rho")
+    axes[0, 0].legend(fontsize=6, loc="upper left")
+    fig.suptitle("Sedov-Taylor blast, E = 1, rho = 1, P0 = 1e-6, gamma = 5/3", fontsize=10)
+    _save(fig, path, dpi=100)
+
+
+def noh_implosion(entries, path):
+    """The Noh density and energy profiles of :func:`sphdi.extremes.noh_case` against the exact solution."""
+    fig, axes = plt.subplots(2, len(entries), figsize=(3.6 * len(entries), 5.6), squeeze=False)
+    for k, (_, dim, label, r, rho, u, t, scene) in enumerate(entries):
+        grid = np.linspace(1e-3, 0.6, 500)
+        axes[0, k].plot(r, rho, ",", color="0.5", rasterized=True)
+        axes[0, k].plot(grid, noh.profile(grid, t, scene.meta)["rho"], "k-", lw=0.8)
+        axes[0, k].set_xlim(0, 0.6)
+        axes[0, k].set_title(f"{dim}-D {label}, N = {scene.n}", fontsize=9)
+        axes[1, k].plot(r, u, ",", color="0.5", rasterized=True)
+        axes[1, k].axhline(0.5, color="k", lw=0.8)
+        axes[1, k].set_xlim(0, 0.6)
+        axes[1, k].set_xlabel("r")
+    axes[0, 0].set_ylabel("rho")
+    axes[1, 0].set_ylabel("u")
+    fig.suptitle("Noh implosion, v0 = 1, gamma = 5/3 (black: exact)", fontsize=10)
+    _save(fig, path, dpi=100)
+
+
+def contact_positions(entries, path):
+    """The final positions of the high-contrast squares of :func:`sphdi.extremes.contact_case`."""
+    cols = len(entries)
+    fig, axes = plt.subplots(1, cols, figsize=(2.6 * cols, 2.9), squeeze=False)
+    for k, (_, ratio, mode, scheme, snap, scene) in enumerate(entries):
+        ax = axes[0, k]
+        inner = snap["type"] == 1
+        size = 2.0 if scene.n < 3000 else 0.5
+        ax.scatter(snap["x"][~inner], snap["y"][~inner], s=size, c="0.6", lw=0)
+        ax.scatter(snap["x"][inner], snap["y"][inner], s=size, c="tab:red", lw=0)
+        ax.set_aspect("equal")
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"{scheme} {mode} {ratio:g}", fontsize=8)
+    fig.suptitle("Hydrostatic square at high density ratio, final positions (red: dense)", fontsize=9)
+    _save(fig, path, dpi=100)
+
+
+def pairing_histograms(entries, path):
+    """The nearest-neighbor histograms of :func:`sphdi.extremes.nngb_case`, one panel per kernel."""
+    labels = []
+    for e in entries:
+        if e[2] not in labels:
+            labels.append(e[2])
+    fig, axes = plt.subplots(1, len(labels), figsize=(4.2 * len(labels), 3.3), squeeze=False, sharey=True)
+    bins = np.linspace(0.0, 1.4, 57)
+    for _, nngb, label, d in entries:
+        ax = axes[0, labels.index(label)]
+        ax.hist(d, bins=bins, histtype="step", label=f"NNGB {nngb}", density=True)
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("nearest-neighbor distance / mean spacing")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Pair-separation histogram after the run (3-D, jittered fcc start)", fontsize=10)
+    _save(fig, path, dpi=100)
+
+
+def graded_disc(entries, path):
+    """h, |v|/c and P against r of the graded discs of :func:`sphdi.extremes.graded_case`."""
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.3))
+    for _, scheme, r, v_over_c, h, p, _middle, _scene in entries:
+        axes[0].loglog(r, h, ",", rasterized=True, label=scheme)
+        axes[1].semilogx(r, v_over_c, ",", rasterized=True, label=scheme)
+        axes[2].semilogx(r, p, ",", rasterized=True, label=scheme)
+    axes[0].set_ylabel("h")
+    axes[1].set_ylabel("|v| / c(r)")
+    axes[2].set_ylabel("P")
+    for ax in axes:
+        ax.set_xlabel("r")
+    axes[0].legend(fontsize=7, markerscale=20)
+    fig.suptitle("Graded disc at uniform pressure (spacing ~ r, 3 decades of h), end of run", fontsize=10)
+    _save(fig, path, dpi=100)
+
+
+def vacuum_expansion(entries, path):
+    """P and rho against r of the gas balls of :func:`sphdi.extremes.blob_case`."""
+    fig, axes = plt.subplots(1, len(entries), figsize=(3.6 * len(entries), 3.2), squeeze=False)
+    for k, (_, dim, scheme, snap, scene, t) in enumerate(entries):
+        r = analysis.radius(snap, dim)
+        ax = axes[0, k]
+        ax.semilogy(r, snap["c_st[3]"], ",", rasterized=True, label="P")
+        ax.semilogy(r, snap["c_rho"], ",", rasterized=True, label="rho")
+        ax.axvline(scene.meta["radius"] + scene.meta["front_speed"] * t, color="k", lw=0.8)
+        ax.set_title(f"{dim}-D {scheme}, t = {t:g}", fontsize=9)
+        ax.set_xlabel("r")
+    axes[0, 0].legend(fontsize=7, markerscale=20)
+    fig.suptitle("Gas ball expanding into vacuum (line: vacuum front bound R0 + 2 c0 t/(gamma-1))", fontsize=10)
+    _save(fig, path, dpi=100)

@@ -49,7 +49,6 @@ KH_2D_N = (32, 64)
 KH_SLAB_N = (32,)
 KH_CUBE_N = (24,)
 KH_SMOOTH_N = (64, 128)    # the 4:1 contrast with McNally's smoothed interfaces
-KH_SLAB_THICKNESS = 0.125
 MCNALLY_N = (64, 128, 256)
 MCNALLY_LARGEST_SCHEMES = ("disph",)   # schemes run at the largest McNally resolution (cost)
 SQUARE_2D_N = (32, 64)
@@ -169,54 +168,6 @@ def _base_record(test, variant, scene, scheme, n, res=None, options=None):
 # ---------------------------------------------------------------------------
 
 
-def sod_metrics(scene, snapshot, t=None, nngb=None):
-    """Errors of one Sod snapshot against the exact solution (whole mirrored tube).
-
-    ``snapshot``: any form :func:`sphdi.analysis.snapshot` reads (a run's
-    snapshot, a dump, a user's arrays); ``t``: its time (default: the
-    snapshot's own); ``scene``: the Sod scene (its states and particle mass).
-
-    L1(q) = mean over all particles of |q_i - q_exact(x_i)| for q = rho, P, vx
-    (:func:`sphdi.analysis.l1_error`); the pressure blip is
-    :func:`sphdi.analysis.contact_blip` over both contacts (|x|), within one
-    smoothing length of the low-density side of the contact, h_c (from the exact
-    post-shock density rho*_R and NNGB), of the exact contact position.
-    """
-    snap = analysis.snapshot(snapshot, scene).require("P", *(("time",) if t is None else ()))
-    t = snap.time if t is None else t
-    x, p = snap.x[:, 0], snap.P
-    exact = analysis.sod_tube_exact(x, t, scene.meta)
-    folded = analysis.sod_tube_exact(np.abs(x), t, scene.meta)
-    h_c = sph.smoothing_length(folded["rho_star_r"] / scene.mass[0], scene.dimension, nngb)
-    # exact profile on a fine grid for l1_error's interpolation
-    grid = np.linspace(-1.0, 1.0, 20001)[:-1]
-    ex_grid = analysis.sod_tube_exact(grid, t, scene.meta)
-    return dict(
-        l1_rho=analysis.l1_error(x, snap.rho, grid, ex_grid["rho"]),
-        l1_p=analysis.l1_error(x, p, grid, ex_grid["p"]),
-        l1_vx=analysis.l1_error(x, snap.v[:, 0], grid, ex_grid["u"]),
-        blip=analysis.contact_blip(np.abs(x), p, t, folded, h_c),
-        blip_halfwidth=float(h_c),
-        p_star=float(exact["p_star"]), x_contact=float(folded["x_contact"]),
-        rarefaction_plateau=_plateau(np.abs(x), p, folded),
-        star_density=_plateau(np.abs(x), snap.rho, folded),
-        rho_star=float(exact["rho_star_l"]),
-        # the pressure of the right star state (contact to shock) against the left one's
-        contact_step=(_plateau(np.abs(x), p, folded, ("x_contact", "x_shock_r"))
-                      - _plateau(np.abs(x), p, folded)) / float(exact["p_star"]),
-    )
-
-
-def _plateau(x, p, exact, region=("x_tail_l", "x_contact")):
-    """Median of ``p`` (P, or rho) over the particles in the middle half of a
-    region of the exact solution: by default between the rarefaction tail and
-    the contact (the left, dense star state), a check of the rarefaction plateau."""
-    lo, hi = exact[region[0]], exact[region[1]]
-    span = hi - lo
-    sel = (x > lo + 0.25 * span) & (x < hi - 0.25 * span)
-    return float(np.median(p[sel])) if sel.any() else float("nan")
-
-
 def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimension=3,
         lattice_kind="glass", options=None, cross_section_cells=6, log=print, keep_snapshots=True, jitter=0.0,
         cache=None):
@@ -250,7 +201,7 @@ def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimens
                 rec["note"] = note
             # the snapshot's own time: a fixed-step sph/idealgas run dumps the first step past t
             t_snap = res.snapshots[-1]["time"]
-            rec.update(t=t_snap, **sod_metrics(scene, res.snapshots[-1], t_snap, opts.nngb))
+            rec.update(t=t_snap, **analysis.sod_metrics(scene, res.snapshots[-1], t_snap, opts.nngb))
             if keep_snapshots:
                 rec["_scene"], rec["_snapshot"] = scene, res.snapshots[-1]
             records.append(rec)
@@ -322,41 +273,11 @@ def convergence_orders(records, keys=("l1_rho", "l1_p", "l1_vx")):
 # ---------------------------------------------------------------------------
 
 
-def kh_amplitudes(scene, snapshots):
-    """Mode amplitude of every snapshot: McNally's definition for the McNally
-    scene, its generalisation (wavelength 0.5, interfaces at y = 0.25, 0.75) for
-    the sharp 4:1 setup; particle volumes m / rho.  ``snapshots``: any forms
-    :func:`sphdi.analysis.snapshot` reads."""
-    out = []
-    for data in snapshots:
-        s = analysis.snapshot(data, scene).require("mass")
-        volume = s.mass / s.rho
-        x, y, vy = s.x[:, 0], s.x[:, 1], s.v[:, 1]
-        if scene.meta.get("variant") == "mcnally":
-            out.append(analysis.kh_mode_amplitude_mcnally(x, y, vy, volume))
-        else:
-            out.append(analysis.kh_mode_amplitude(x, y, vy, volume, scene.meta["wavelength"],
-                                                  scene.meta["y_interfaces"]))
-    return np.array(out)
-
-
-def growth_rate(t, M, window):
-    """Largest e-folding rate of M over any time interval of length ``window``
-    (log-slope between samples), in 1/time."""
-    t, M = np.asarray(t), np.asarray(M)
-    best = -np.inf
-    for i in range(len(t)):
-        j = np.searchsorted(t, t[i] + window - 1e-12)
-        if j < len(t):
-            best = max(best, np.log(M[j] / M[i]) / (t[j] - t[i]))
-    return float(best)
-
-
 def _kh_scene(variant, n, lattice_kind):
     if variant == "2d":
         return scenes.kelvin_helmholtz("seed", n=n, dimension=2, lattice_kind=lattice_kind)
     if variant == "slab":
-        return scenes.kelvin_helmholtz("seed", n=n, dimension=3, slab_thickness=KH_SLAB_THICKNESS,
+        return scenes.kelvin_helmholtz("seed", n=n, dimension=3, slab_thickness=scenes.KH_SLAB_THICKNESS,
                                        lattice_kind=lattice_kind)
     if variant == "cube":
         return scenes.kelvin_helmholtz("seed", n=n, dimension=3, lattice_kind=lattice_kind)
@@ -369,7 +290,7 @@ def _kh_scene(variant, n, lattice_kind):
 def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1, t_end_tau=3.0,
        every_tau=0.1, lattice_kind="glass", options=None, log=print, cache=None):
     """The sharp 4:1 KH test: ``variants`` = {variant: resolutions}, variant '2d',
-    'slab' (3-D, thickness KH_SLAB_THICKNESS), 'cube' or 'smooth' (2-D, McNally's smoothed
+    'slab' (3-D, thickness scenes.KH_SLAB_THICKNESS), 'cube' or 'smooth' (2-D, McNally's smoothed
     interfaces at the 4:1 contrast, equal-mass rows); n = particles per unit
     length in the rho = 1 layer.  Runs to ``t_end_tau`` tau_KH with a snapshot
     every ``every_tau`` tau_KH; records M(t) and M at 1, 2, 3 tau_KH."""
@@ -393,13 +314,13 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
                 except RunFailed as err:
                     records.append(_failed_record("kh", variant, scene, scheme, n, opts, err))
                     continue
-                M = kh_amplitudes(scene, res.snapshots)
+                M = analysis.kh_amplitudes(scene, res.snapshots)
                 tt = np.array([0.0] + times)
                 rec = _base_record("kh", variant, scene, scheme, n, res, opts)
                 sigma_lin = 2.0 * np.pi / tau
                 rec.update(tau_kh=tau, t=tt.tolist(), M=M.tolist(), M0=float(M[0]),
                            growth_rate_linear=sigma_lin,
-                           growth_rate_measured=growth_rate(tt, M, 0.25 * tau))
+                           growth_rate_measured=analysis.growth_rate(tt, M, 0.25 * tau))
                 for k in (1, 2, 3):
                     if k * tau <= tt[-1] + 1e-9:
                         rec[f"M_{k}tau"] = float(np.interp(k * tau, tt, M))
@@ -437,7 +358,7 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
             except RunFailed as err:
                 records.append(_failed_record("mcnally", "2d", scene, scheme, n, opts, err))
                 continue
-            M = kh_amplitudes(scene, res.snapshots)
+            M = analysis.kh_amplitudes(scene, res.snapshots)
             tt = np.array([0.0] + times)
             rec = _base_record("mcnally", "2d", scene, scheme, n, res, opts)
             rec.update(t=tt.tolist(), M=M.tolist(), M0=float(M[0]),
@@ -455,40 +376,6 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
 # ---------------------------------------------------------------------------
 # Hydrostatic square
 # ---------------------------------------------------------------------------
-
-
-def square_metrics_nd(scene, snap0, snap, corner=0.05):
-    """The shape metrics of :func:`sphdi.analysis.square_metrics` in D dimensions
-    (the same definitions with 2^D corner boxes; equal to it in 2-D).  ``snap0``,
-    ``snap``: the initial and a later snapshot, any forms
-    :func:`sphdi.analysis.snapshot` reads."""
-    dim = scene.dimension
-    side, center = scene.meta["side"], np.asarray(scene.meta["center"])
-    half = 0.5 * side
-    snap0, snap = analysis.snapshot(snap0, scene), analysis.snapshot(snap, scene).require("P")
-    inner0 = snap0.type == 1
-
-    def offsets(s):
-        d = s.x[:, :dim] - center
-        return d - np.round(d)
-
-    def corner_index(d):
-        inside_c = np.all((np.abs(d) < half) & (np.abs(d) > half - corner), axis=1)
-        idx = np.sum((d > 0) * (2 ** np.arange(dim)), axis=1)
-        return np.where(inside_c, idx, -1)
-
-    d0, d1 = offsets(snap0), offsets(snap)
-    inside = np.all(np.abs(d1) < half, axis=1)
-    start = np.where(inner0, corner_index(d0), -1)
-    sel = start >= 0
-    v = snap.v[:, :dim]
-    p = snap.P
-    return dict(inside_fraction=float(np.mean(inside[inner0])),
-                corner_retention=float(np.mean(corner_index(d1)[sel] == start[sel])),
-                outer_intruders=int(np.count_nonzero(inside & ~inner0)),
-                v_rms=float(np.sqrt(np.mean(np.sum(v * v, axis=1)))),
-                p_l1=float(np.mean(np.abs(p - scene.meta["pressure"]))),
-                corner_particles=int(np.count_nonzero(sel)))
 
 
 def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1, times=(1.0, 2.0, 4.0),
@@ -519,7 +406,7 @@ def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nproc
                 rec["_scene"] = scene
                 rec["_maps"] = dict(zip([0.0] + list(times), res.snapshots))
                 for t, snap in zip(times, res.snapshots[1:]):
-                    m = square_metrics_nd(scene, res.snapshots[0], snap, corner)
+                    m = analysis.square_metrics_nd(scene, res.snapshots[0], snap, corner)
                     for k, v in m.items():
                         rec[f"{k}@{t:g}"] = v
                 records.append(rec)
@@ -546,29 +433,42 @@ def _unavailable_row(r, lead, blanks):
     return "| " + " | ".join([str(c) for c in lead] + [text] + [""] * blanks) + " |"
 
 
+def _head(text_columns, number_columns):
+    """The header and alignment rows of a markdown table: text columns left,
+    number columns right."""
+    return ["| " + " | ".join(text_columns + number_columns) + " |",
+            "| " + " | ".join(["---"] * len(text_columns) + ["---:"] * len(number_columns)) + " |"]
+
+
+RUN_COLUMNS = ["steps", "wall [s]", "energy error"]
+
+
 def sod_table(records):
-    rows = ["| scheme | n_left | N | L1(rho) | L1(P) | L1(vx) | contact blip | P plateau (exact) | steps | wall [s] | energy error |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for r in sorted((r for r in records if r["test"] == "sod"), key=lambda r: (r["variant"], r["n"], SCHEMES.index(r["scheme"]))):
+    rows = _head(["scheme"], ["n_left", "N", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "P plateau (exact)"]
+                 + RUN_COLUMNS)
+    for r in sorted((r for r in records if r["test"] == "sod"),
+                    key=lambda r: (r["variant"], r["n"], SCHEMES.index(r["scheme"]))):
         row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 7)
         if row:
             rows.append(row)
             continue
         rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {_f(r['l1_rho'])} | {_f(r['l1_p'])} | {_f(r['l1_vx'])} | "
-                    f"{_f(r['blip'], '{:.3f}')} | {_f(r['rarefaction_plateau'], '{:.3f}')} ({_f(r['p_star'], '{:.3f}')}) | "
+                    f"{_f(r['blip'], '{:.3f}')} | {_f(r['rarefaction_plateau'], '{:.3f}')} "
+                    f"({_f(r['p_star'], '{:.3f}')}) | "
                     f"{r['steps']} | {_f(r['wall'], '{:.1f}')} | {_f(r['energy_error'], '{:.1e}')} |")
     orders = convergence_orders(records)
     if orders:
-        rows += ["", "Observed convergence order (least-squares slope of log L1 against log n_left):", "",
-                 "| scheme | n_left | order L1(rho) | order L1(P) | order L1(vx) |", "| --- | --- | ---: | ---: | ---: |"]
-        for (variant, scheme), o in sorted(orders.items(), key=lambda kv: SCHEMES.index(kv[0][1])):
-            rows.append(f"| {scheme} | {', '.join(map(str, o['ns']))} | {o['l1_rho']:.2f} | {o['l1_p']:.2f} | {o['l1_vx']:.2f} |")
+        rows += ["", "Observed convergence order (least-squares slope of log L1 against log n_left):", ""]
+        rows += _head(["scheme", "n_left"], ["order L1(rho)", "order L1(P)", "order L1(vx)"])
+        for (_, scheme), o in sorted(orders.items(), key=lambda kv: SCHEMES.index(kv[0][1])):
+            rows.append(f"| {scheme} | {', '.join(map(str, o['ns']))} | {o['l1_rho']:.2f} | {o['l1_p']:.2f} | "
+                        f"{o['l1_vx']:.2f} |")
     return "\n".join(rows)
 
 
 def kh_table(records):
-    rows = ["| setup | scheme | n | N | M(0) | M(1 tau)/M(0) | M(2 tau)/M(0) | M(3 tau)/M(0) | growth rate / linear | steps | wall [s] | energy error |",
-            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    rows = _head(["setup", "scheme"], ["n", "N", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "M(3 tau)/M(0)",
+                                       "growth rate / linear"] + RUN_COLUMNS)
     for r in (r for r in records if r["test"] == "kh"):
         row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], 7)
         if row:
@@ -583,8 +483,7 @@ def kh_table(records):
 
 
 def mcnally_table(records):
-    rows = ["| scheme | n | N | max dev. 0.5<=t<=1.5 | dev. at t=1 | M(1.5) (ref 0.148) | steps | wall [s] | energy error |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    rows = _head(["scheme"], ["n", "N", "max dev. 0.5<=t<=1.5", "dev. at t=1", "M(1.5) (ref 0.148)"] + RUN_COLUMNS)
     for r in (r for r in records if r["test"] == "mcnally"):
         row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 5)
         if row:
@@ -599,8 +498,8 @@ def mcnally_table(records):
 def square_table(records):
     recs = [r for r in records if r["test"] == "square"]
     times = next((r["times"] for r in recs if "times" in r), [1.0, 2.0, 4.0])
-    head = "| setup | scheme | n | N | " + " | ".join(
-        f"t={t:g}: inside / corners / intruders / v_rms / L1(P-2.5)" for t in times) + " | steps | wall [s] | energy error |"
+    head = "| " + " | ".join(["setup", "scheme", "n", "N"] + [
+        f"t={t:g}: inside / corners / intruders / v_rms / L1(P-2.5)" for t in times] + RUN_COLUMNS) + " |"
     rows = [head, "| --- | --- | ---: | ---: | " + " | ".join("---" for _ in times) + " | ---: | ---: | ---: |"]
     for r in recs:
         row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], len(times) + 2)

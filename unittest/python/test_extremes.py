@@ -8,13 +8,13 @@ ends only that case and its message is checked.
 """
 import os
 import re
+import shutil
 
 import numpy as np
 import pytest
 
 from sphdi import extremes, scenes
 from sphdi.exact import sedov
-
 
 # ---------------------------------------------------------------------------
 # The self-similar Sedov-Taylor solution
@@ -90,11 +90,11 @@ def out(tmp_path_factory):
 def no_nan(rec):
     """A record either finished with finite numbers or stopped with a LAMMPS error
     that names an atom, a step or the setting to change; never a silent NaN."""
-    if rec["outcome"] == "failed":
-        assert rec["error"] and rec["error"].startswith("ERROR"), rec
-        assert "non-finite values in the output" not in rec["why"]
+    if rec.outcome == "failed":
+        assert rec.error and rec.error.startswith("ERROR"), rec
+        assert "non-finite values in the output" not in rec.why
     else:
-        assert all(np.isfinite(v) for v in rec["numbers"].values() if isinstance(v, float)), rec
+        assert all(np.isfinite(v) for v in rec.numbers.values() if isinstance(v, float)), rec
 
 
 @pytest.mark.parametrize("scheme,extra", [("ssph", ""), ("disph", "exponent 0.1")])
@@ -102,9 +102,9 @@ def test_sedov_2d_shock_radius(out, scheme, extra):
     rec = extremes.sedov_case(2, 64, scheme, extra, out)
     print(rec)
     no_nan(rec)
-    assert rec["outcome"] == "accurate"
-    assert abs(rec["numbers"]["R_sim/R-1"]) < 0.05
-    assert rec["numbers"]["dE/E"] < 1e-2
+    assert rec.outcome == "accurate"
+    assert abs(rec.numbers["R_sim/R-1"]) < 0.05
+    assert rec.numbers["dE/E"] < 1e-2
 
 
 def test_sedov_3d_shock_radius(out):
@@ -113,8 +113,8 @@ def test_sedov_3d_shock_radius(out):
     rec = extremes.sedov_case(3, 32, "disph", "exponent 0.1", out)
     print(rec)
     no_nan(rec)
-    assert abs(rec["numbers"]["R_sim/R-1"]) < 0.05
-    assert rec["numbers"]["max internal rho/rho2"] < 3.0
+    assert abs(rec.numbers["R_sim/R-1"]) < 0.05
+    assert rec.numbers["max internal rho/rho2"] < 3.0
 
 
 @pytest.mark.parametrize("dim,n", [(2, 64)])
@@ -125,10 +125,10 @@ def test_sedov_plain_disph_fails_clearly(out, dim, n):
     rec = extremes.sedov_case(dim, n, "disph", "", out)
     print(rec)
     no_nan(rec)
-    if rec["outcome"] == "failed":
-        assert re.search(r"atom \d+ .* at step \d+", rec["why"]), rec["why"]
+    if rec.outcome == "failed":
+        assert re.search(r"atom \d+ .* at step \d+", rec.why), rec.why
     else:
-        assert rec["numbers"]["max internal rho/rho2"] > 10.0
+        assert rec.numbers["max internal rho/rho2"] > 10.0
 
 
 @pytest.mark.parametrize("scheme", ["ssph", "disph"])
@@ -136,8 +136,8 @@ def test_noh_2d_post_shock_density(out, scheme):
     rec = extremes.noh_case(2, 48, scheme, "", out)
     print(rec)
     no_nan(rec)
-    assert abs(rec["numbers"]["post-shock rho/rho_post-1"]) < 0.10
-    assert rec["numbers"]["centre u err (wall heating)"] > 0.2      # wall heating is there, and reported
+    assert abs(rec.numbers["post-shock rho/rho_post-1"]) < 0.10
+    assert rec.numbers["centre u err (wall heating)"] > 0.2      # wall heating is there, and reported
 
 
 def test_contact_at_density_ratio_1000(out):
@@ -146,11 +146,11 @@ def test_contact_at_density_ratio_1000(out):
     print(disph, ssph)
     no_nan(disph)
     no_nan(ssph)
-    assert disph["numbers"]["blip t=0"] < 1e-2
-    assert ssph["numbers"]["blip t=0"] > 1.0
-    assert disph["numbers"]["corner retention"] > 0.9
+    assert disph.numbers["blip t=0"] < 1e-2
+    assert ssph.numbers["blip t=0"] > 1.0
+    assert disph.numbers["corner retention"] > 0.9
     for rec in (disph, ssph):
-        assert 0 < rec["numbers"]["dt (min)"] <= rec["numbers"]["dt (first)"] * 1.01
+        assert 0 < rec.numbers["dt (min)"] <= rec.numbers["dt (first)"] * 1.01
 
 
 def test_vacuum_expansion(out):
@@ -158,9 +158,9 @@ def test_vacuum_expansion(out):
         rec = extremes.blob_case(2, 64, scheme, out, t_end=0.3, fix_h_extra="hmax 0.3")
         print(rec)
         no_nan(rec)
-        assert rec["numbers"]["r_out/bound"] <= 1.0
-        assert rec["numbers"]["dE/E"] < 1e-2
-        assert rec["numbers"]["min P/P0"] > 0.0
+        assert rec.numbers["r_out/bound"] <= 1.0
+        assert rec.numbers["dE/E"] < 1e-2
+        assert rec.numbers["min P/P0"] > 0.0
     # (with the default keywords the limit grows with h: test_ghost_cutoff.py)
 
 
@@ -173,15 +173,15 @@ def test_vacuum_expansion_with_overflow_clamp_to_t1(out, scheme):
                              tag="hmax 0.3 overflow clamp, to t = 1", length=extremes.BLOB_LONG_BOX)
     print(rec)
     no_nan(rec)
-    assert rec["outcome"] == "accurate", rec["why"]
-    numbers = rec["numbers"]
+    assert rec.outcome == "accurate", rec.why
+    numbers = rec.numbers
     assert numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2
-    assert 0 < numbers["clamped (max)"] < rec["N"] // 2
+    assert 0 < numbers["clamped (max)"] < rec.N // 2
     assert numbers["median neighbors"] >= 10
     assert any(re.match(r"Fix disph/h: \d+ particles need a smoothing length above the limit 0.3 at step \d+ "
-                        r"\(the largest about \S+\): held at the limit", w) for w in rec["warnings"]), rec
+                        r"\(the largest about \S+\): held at the limit", w) for w in rec.warnings), rec
     assert any(re.match(r"Fix disph/h: \d+ particle-steps were held at the smoothing-length limit", w)
-               for w in rec["warnings"]), rec
+               for w in rec.warnings), rec
 
 
 def test_vacuum_expansion_with_clamp_but_no_hmax_holds_nobody(out):
@@ -192,10 +192,10 @@ def test_vacuum_expansion_with_clamp_but_no_hmax_holds_nobody(out):
                              tag="overflow clamp, to t = 1", length=extremes.BLOB_LONG_BOX)
     print(rec)
     no_nan(rec)
-    assert rec["outcome"] == "accurate", rec["why"]
-    assert rec["numbers"]["dE/E"] < 1e-2
-    assert rec["numbers"]["clamped (max)"] == 0
-    assert rec["numbers"]["median neighbors"] >= 10    # measured 18 (NNGB 20)
+    assert rec.outcome == "accurate", rec.why
+    assert rec.numbers["dE/E"] < 1e-2
+    assert rec.numbers["clamped (max)"] == 0
+    assert rec.numbers["median neighbors"] >= 10    # measured 18 (NNGB 20)
 
 
 def test_ill_conditioned_disph_volume_element_warns(out):
@@ -203,7 +203,7 @@ def test_ill_conditioned_disph_volume_element_warns(out):
     cold particles next to the hot ones get kappa ~1e6 in DISPH: one warning with
     their count (the count of the dump), naming the remedy; exponent 0.1 and a
     uniform gas stay near 1 and do not warn."""
-    from sphdi import run, scenes
+    from sphdi import analysis
 
     blast = scenes.sedov(n=32, dimension=2)
     uniform = scenes.uniform(n=32, dimension=2, lattice_kind="hex", jitter=0.1, seed=5)
@@ -211,7 +211,7 @@ def test_ill_conditioned_disph_volume_element_warns(out):
         case = extremes.run_steps(scene, "disph", 0, os.path.join(out, "runs", f"kappa_{scene.meta['name']}{extra.replace(' ', '')}"),
                                   pair_extra=extra, fix_h_extra="hmax 0.15")
         s0 = case.snapshots[0]
-        kappa = s0["c_rho"] / (run._mass_by_type(scene)[s0["type"].astype(int)] * s0["c_st[2]"])
+        kappa = s0["c_rho"] / (analysis.mass_by_type(scene)[s0["type"].astype(int)] * s0["c_st[2]"])
         assert case.fix_h["kappa"][0] == pytest.approx(kappa.max(), rel=1e-6)
         found = [w for w in case.warnings if "kappamax" in w]
         if not warns:
@@ -232,17 +232,17 @@ def test_pairing_instability(out):
     print(exact, tc92)
     for rec in (exact, tc92):
         no_nan(rec)
-    assert exact["numbers"]["paired (d_nn<0.5a)"] > 0.3
-    assert tc92["numbers"]["paired (d_nn<0.5a)"] < 0.05
+    assert exact.numbers["paired (d_nn<0.5a)"] > 0.3
+    assert tc92.numbers["paired (d_nn<0.5a)"] < 0.05
 
 
 def test_three_decades_of_h(out):
     rec = extremes.graded_case(64, "disph", out)
     print(rec)
     no_nan(rec)
-    assert rec["numbers"]["h_max/h_min"] > 500
-    assert rec["numbers"]["v/c rms (middle)"] < 0.05
-    assert rec["numbers"]["|P-P0|/P0 median (middle)"] < 0.05
+    assert rec.numbers["h_max/h_min"] > 500
+    assert rec.numbers["v/c rms (middle)"] < 0.05
+    assert rec.numbers["|P-P0|/P0 median (middle)"] < 0.05
 
 
 @pytest.mark.parametrize("scheme", ["ssph", "disph"])
@@ -250,8 +250,8 @@ def test_settled_glass_stays_at_rest(out, scheme):
     rec = extremes.longrun_case(2, 32, 1000, scheme, out)
     print(rec)
     no_nan(rec)
-    assert rec["numbers"]["dE/E"] < 1e-5
-    assert rec["numbers"]["v_rms/c"] < 0.01
+    assert rec.numbers["dE/E"] < 1e-5
+    assert rec.numbers["v_rms/c"] < 0.01
 
 
 def test_time_step_beyond_cfl_fails_clearly(out):
@@ -260,9 +260,9 @@ def test_time_step_beyond_cfl_fails_clearly(out):
     print(ok, big)
     no_nan(ok)
     no_nan(big)
-    assert ok["outcome"] == "accurate"
-    if big["outcome"] == "failed":
-        assert re.search(r"atom \d+ .* at step \d+", big["why"]), big["why"]
+    assert ok.outcome == "accurate"
+    if big.outcome == "failed":
+        assert re.search(r"atom \d+ .* at step \d+", big.why), big.why
 
 
 @pytest.mark.parametrize("exponent10", [-200, 200])
@@ -271,28 +271,42 @@ def test_disph_is_scale_free_over_the_float_range(out, exponent10):
     ref = extremes.scale_case(0, "disph", out)
     rec = extremes.scale_case(exponent10, "disph", out)
     no_nan(rec)
-    assert rec["outcome"] == "accurate", rec["why"]
-    assert rec["numbers"]["v_rms/c"] == pytest.approx(ref["numbers"]["v_rms/c"], rel=1e-6)
+    assert rec.outcome == "accurate", rec.why
+    assert rec.numbers["v_rms/c"] == pytest.approx(ref.numbers["v_rms/c"], rel=1e-6)
+
+
+PAGE = os.path.join(os.path.dirname(__file__), "..", "..", "doc", "stability.md")
+
+
+def _page_copy(tmp_path):
+    """doc/stability.md and its records, copied to tmp_path."""
+    page = tmp_path / "stability.md"
+    shutil.copyfile(PAGE, page)
+    shutil.copyfile(extremes.records_path(PAGE), extremes.records_path(str(page)))
+    return page
 
 
 def test_table_and_command_line(tmp_path):
-    """python -m sphdi extremes writes the table with one row per case."""
-    doc = tmp_path / "stability.md"
+    """python -m sphdi extremes fills the page's table with one row per case,
+    keeps the prose around it and writes the records beside it."""
+    doc = _page_copy(tmp_path)
     assert extremes.main(["--quick", "--only", "long", "--out", str(tmp_path / "out"), "--doc", str(doc)]) == 0
     text = doc.read_text()
     assert "| test | scheme | parameter | N | outcome | measured | steps | wall (s) |" in text
     assert len(re.findall(r"^\| long run \| (ssph|disph) \|", text, flags=re.M)) == 2
+    assert "## Protections and advice" in text and "**Sedov-Taylor**" in text
+    size, records, _ = extremes.load_records(extremes.records_path(str(doc)))
+    assert size == "quick" and [r.test for r in records] == ["long run", "long run"]
 
 
-def test_merge_into_the_page_without_records(tmp_path):
-    """python -m sphdi extremes --only TEST --merge without OUT/records.json: the
-    rows of the other tests are read back from the page itself and kept as they
-    were; the rerun test's rows are replaced."""
+def test_merge_keeps_the_other_tests_records(tmp_path):
+    """python -m sphdi extremes --only TEST --merge: the rows of the other tests
+    are those of the page's records, kept as they were; the rerun test's rows are
+    replaced; --rewrite gives the same page from the records."""
     from sphdi.__main__ import main as sphdi_main
 
-    page = tmp_path / "stability.md"
-    text = open(os.path.join(os.path.dirname(__file__), "..", "..", "doc", "stability.md")).read()
-    page.write_text(text)
+    page = _page_copy(tmp_path)
+    text = page.read_text()
     rows = lambda t, test: [line for line in t.splitlines() if line.startswith(f"| {test} | ") and "| N |" not in line]
     assert sphdi_main(["extremes", "--quick", "--only", "long", "--merge", "--out", str(tmp_path / "out"),
                        "--doc", str(page)]) == 0
@@ -301,4 +315,7 @@ def test_merge_into_the_page_without_records(tmp_path):
         assert rows(new, test) == rows(text, test) and rows(new, test), test
     assert len(re.findall(r"^\| long run \| (ssph|disph) \| 2-D glass", new, flags=re.M)) == 2
     assert "3-D glass" not in "".join(rows(new, "long run"))
-    assert "This page is written by `python -m sphdi extremes --quick`" in new
+    assert "Size *quick* (`python -m sphdi extremes --quick`)" in new
+    page.write_text(text)
+    assert sphdi_main(["extremes", "--rewrite", "--out", str(tmp_path / "out"), "--doc", str(page)]) == 0
+    assert page.read_text() == new

@@ -11,8 +11,8 @@ hang).  ``python unittest/python/test_fuzz_input.py N`` runs N variants by hand
 and prints a summary of the outcomes.
 """
 import os
-import signal
 import random
+import signal
 import subprocess
 import sys
 import tempfile

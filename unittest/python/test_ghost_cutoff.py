@@ -12,7 +12,7 @@ import re
 import numpy as np
 import pytest
 
-from sphdi import extremes, scenes
+from sphdi import analysis, extremes, scenes
 
 GROWN = re.compile(r"Fix disph/h: .* ghost cutoff 2 hcap = (\S+) \(grown (\d+) times in this run, (\d+) of them "
                    r"within a step\)")
@@ -59,7 +59,7 @@ def test_expanding_flow_runs_to_the_end_with_the_defaults(tmp_path, name):
     for n, case in cases.items():
         assert case.ok, (n, case.error)
         assert float(case.thermo["time"][-1]) == pytest.approx(t_end, rel=1e-9)
-        assert extremes.energy_error(case.thermo) < energy_tolerance
+        assert analysis.energy_error(case.thermo) < energy_tolerance
         cutoff, growths, within = grown_in_main_run(case.workdir)
         assert growths > 0
         # the limit holds every smoothing length with room to spare

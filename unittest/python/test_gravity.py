@@ -7,8 +7,8 @@ import pytest
 
 import sphdi
 from mpi_run import lmp_mpi, ranks, read_last_dump
+from sphdi import analysis, lammps_data, scenes
 from sphdi import gravity as gv
-from sphdi import lammps_data, scenes
 
 HYBRID = "hybrid sph charge"
 
@@ -405,7 +405,7 @@ def test_evrard_collapse_conserves_energy(tmp_path, scheme):
     assert np.allclose(th["etotal"], th["ke"] + th["ethermal"] + th["egrav"], rtol=1e-9, atol=1e-10)
     e0 = th["etotal"][0]
     assert e0 == pytest.approx(0.05 - 2 / 3, abs=0.03)        # softened, discrete sphere
-    assert gv.energy_drift(th) < 0.02
+    assert analysis.energy_error(th) < 0.02
     # the collapse happened: thermal energy grew many times, maximum compression near t ~ 1.2
     assert th["ethermal"].max() > 15 * th["ethermal"][0]
     assert 0.9 < gv.max_compression_time(th) < 1.5
@@ -431,6 +431,6 @@ def test_evrard_msm_follows_direct_sum(tmp_path):
     direct = gv.run_evrard(str(tmp_path / "direct"), gravity="direct", **kw)
     msm = gv.run_evrard(str(tmp_path / "msm"), gravity="msm", cutoff=0.6,
                         msm_modify="mesh 32 32 32 order 6", box_half=2.0, **kw)
-    assert gv.energy_drift(msm) < 2e-3
+    assert analysis.energy_error(msm) < 2e-3
     assert np.allclose(msm["egrav"], direct["egrav"], rtol=2e-3)
     assert np.allclose(msm["ke"], direct["ke"], rtol=2e-2, atol=1e-3)

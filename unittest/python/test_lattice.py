@@ -156,7 +156,7 @@ def test_cli_writes_a_glass_data_file(tmp_path, monkeypatch):
 def test_sod_star_state_metrics_of_the_exact_solution():
     """The driver's metrics measure what they say: zero on the exact solution
     sampled at the particles, +25% where the dense star state is 25% too dense."""
-    from sphdi import analysis, validate
+    from sphdi import analysis
 
     scene = scenes.sod(n_left=24, dimension=3, lattice_kind="cubic", jitter=0.05)
     t = 0.2
@@ -164,13 +164,13 @@ def test_sod_star_state_metrics_of_the_exact_solution():
     mass = scene.mass[0]
     snap = {"x": scene.x[:, 0], "vx": exact["u"], "c_rho": exact["rho"], "type": scene.type,
             "c_e": mass * exact["p"] / ((scene.gamma - 1.0) * exact["rho"])}
-    m = validate.sod_metrics(scene, snap, t)
+    m = analysis.sod_metrics(scene, snap, t)
     assert m["star_density"] / m["rho_star"] - 1 == pytest.approx(0.0, abs=1e-12)
     assert m["contact_step"] == pytest.approx(0.0, abs=1e-12)
     folded = analysis.sod_tube_exact(np.abs(scene.x[:, 0]), t, scene.meta)
     star_l = (np.abs(scene.x[:, 0]) > folded["x_tail_l"]) & (np.abs(scene.x[:, 0]) < folded["x_contact"])
     snap["c_rho"] = np.where(star_l, 1.25 * exact["rho"], exact["rho"])   # same u: P 25% higher too
-    m = validate.sod_metrics(scene, snap, t)
+    m = analysis.sod_metrics(scene, snap, t)
     assert m["star_density"] / m["rho_star"] - 1 == pytest.approx(0.25, rel=1e-12)
     assert m["contact_step"] == pytest.approx(-0.25, rel=1e-12)
 

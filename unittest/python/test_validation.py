@@ -127,7 +127,7 @@ def test_square_metrics_nd_is_the_analysis_definition_in_2d(square_records):
 
     rec = _by(square_records, scheme="ssph")
     scene, snap0, snap = rec["_scene"], rec["_maps"][0.0], rec["_maps"][2.0]
-    ours = validate.square_metrics_nd(scene, snap0, snap)
+    ours = analysis.square_metrics_nd(scene, snap0, snap)
     ref = analysis.square_metrics(snap0["x"], snap0["y"], snap["x"], snap["y"], snap0["type"] == 1,
                                   run.pressure(snap, scene), np.c_[snap["vx"], snap["vy"]])
     for key, value in ref.items():

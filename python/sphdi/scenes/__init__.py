@@ -32,13 +32,24 @@ Every builder returns a :class:`Scene`.  Common conventions:
   densities.
 * Ideal gas: P = (gamma - 1) rho u.
 """
-from .base import (GLASS_SCRIPT, GLASS_TILE_PARTICLES, GLASS_VERSION, Scene, cache_dir, glass, glass_fill,
-                   glass_log_values, glass_relaxation, glass_tiles, lattice)
+from .base import (
+                   GLASS_SCRIPT,
+                   GLASS_TILE_PARTICLES,
+                   GLASS_VERSION,
+                   Scene,
+                   cache_dir,
+                   glass,
+                   glass_fill,
+                   glass_log_values,
+                   glass_relaxation,
+                   glass_tiles,
+                   lattice,
+)
 from .evrard import evrard
 from .extreme import blob, glass_box, graded_disc, noh, sedov, square_contrast
-from .standard import kelvin_helmholtz, sod, square, uniform
+from .standard import KH_SLAB_THICKNESS, kelvin_helmholtz, sod, square, uniform
 
-__all__ = ["GLASS_SCRIPT", "GLASS_TILE_PARTICLES", "GLASS_VERSION", "Scene", "blob", "cache_dir", "evrard",
-           "glass", "glass_box", "glass_fill", "glass_log_values", "glass_relaxation", "glass_tiles",
+__all__ = ["GLASS_SCRIPT", "GLASS_TILE_PARTICLES", "GLASS_VERSION", "KH_SLAB_THICKNESS", "Scene", "blob", "cache_dir",
+           "evrard", "glass", "glass_box", "glass_fill", "glass_log_values", "glass_relaxation", "glass_tiles",
            "graded_disc", "kelvin_helmholtz", "lattice", "noh", "sedov", "sod", "square", "square_contrast",
            "uniform"]

@@ -54,7 +54,7 @@ def sedov(n=32, dimension=3, energy=1.0, rho=1.0, p0=1e-6, gamma=5.0 / 3.0, nngb
     meta: energy, rho, p0, h_dep, n_deposit (particles with w > 0),
     pressure_ratio = max P_i / p0, and the comparison radius limit
     ``r_max`` = 0.4 length (the shock must stay inside it; see
-    :func:`sphdi.sedov.shock_time`).
+    :func:`sphdi.exact.sedov.shock_time`).
     """
     _check_dimension(dimension)
     nngb = float(nngb if nngb is not None else sph.default_nngb(dimension))

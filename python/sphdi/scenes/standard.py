@@ -8,6 +8,10 @@ import numpy as np
 from ..analysis import kh_timescale
 from .base import _SQRT3, Scene, _box_with_z, _check_dimension, _lattice_kind, _region_scene, _wrap
 
+# thickness of the thin 3-D slab of the sharp 4:1 Kelvin-Helmholtz test (the 2-D
+# setup extruded; validate's 'slab' variant and the scene kh-slab)
+KH_SLAB_THICKNESS = 0.125
+
 # ---------------------------------------------------------------------------
 # Builders of the standard tests
 # ---------------------------------------------------------------------------
