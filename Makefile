@@ -9,7 +9,7 @@ JOBS   ?= 2
 PLUGIN_SOURCES := $(wildcard src/SPH-DI/*.cpp src/SPH-DI/*.h potentials/*) CMakeLists.txt cmake/SPHDILammps.cmake pyproject.toml
 GTEST_CONFIG := /usr/lib/x86_64-linux-gnu/cmake/GTest/GTestConfig.cmake
 
-.PHONY: all venv plugin demo test test-cpp test-python validate bench clean distclean FORCE
+.PHONY: all venv plugin demo test test-cpp test-python lint validate bench clean distclean FORCE
 
 all: plugin
 
@@ -51,6 +51,10 @@ test-cpp: $(CPPBUILD)/.built
 
 test-python: plugin
 	$(PY) -m pytest unittest/python -q
+
+# the Python package, its tests and the benchmarks against the rules of pyproject.toml
+lint: venv
+	$(VENV)/bin/ruff check python bench unittest/python
 
 test: test-cpp test-python
 
