@@ -132,6 +132,12 @@ class Record:
     error: str = None
     warnings: list = dataclasses.field(default_factory=list)
 
+    def __getitem__(self, key):
+        """``rec["outcome"]`` is ``rec.outcome``: the studies built on the cases read records by key."""
+        if key not in self.__dataclass_fields__:
+            raise KeyError(key)
+        return getattr(self, key)
+
 
 def record(test, scheme, param, scene, case, outcome, why, numbers):
     return Record(test, scheme, param, scene.n, outcome, why, numbers,
