@@ -25,7 +25,7 @@ import sys
 import numpy as np
 
 import sphdi
-from sphdi import analysis, lammps_data, run, scenes
+from sphdi import analysis, lammps_data, run, scenes, sph
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output")
@@ -55,6 +55,7 @@ def build_commit(rev, out):
     Variant that runs it: the wheel's lmp binary with LAMMPS_PLUGIN_PATH set to
     that build (so the plugin of this tree is not loaded)."""
     import lammps
+
     from sphdi import _plugin
 
     repo = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True, text=True,
@@ -82,8 +83,7 @@ def bench_options(scene, scheme, nngb, steps):
     """The run a user makes (fix disph/dt, a snapshot about every DUMP_EVERY_STEPS
     steps), cut to ``steps`` steps, with fix disph/h's timers in the thermo row.
     Returns the output times and the Options."""
-    h_dense = 0.5 * (nngb / ((4 * np.pi / 3 if scene.dimension == 3 else np.pi)
-                             * np.max(scene.rho / scene.mass))) ** (1 / scene.dimension)
+    h_dense = sph.smoothing_length(np.max(scene.rho / scene.mass), scene.dimension, nngb)
     c = np.sqrt(scene.gamma * (scene.gamma - 1) * scene.u).max()
     dt = 0.3 * 2 * h_dense / (2 * c)     # fix disph/dt's first step at rest
     interval = float(f"{DUMP_EVERY_STEPS * dt:.2g}")
@@ -138,13 +138,9 @@ def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None):
     if not os.path.exists(data):
         lammps_data.write_data(data, scene)
     times, options = bench_options(scene, scheme, nngb, steps)
-    with open(os.path.join(workdir, "in.bench"), "w") as fh:
-        fh.write(run.input_script(scene, scheme, times, "scene.data", options))
-    for name in os.listdir(workdir):
-        if name.startswith("dump."):
-            os.remove(os.path.join(workdir, name))
     # every run in a fresh process: no state carried between instances
-    run.execute("in.bench", workdir, nprocs, executable=variant.executable, env=variant.env)
+    run.run_script(run.input_script(scene, scheme, times, "scene.data", options), workdir, "in.bench",
+                   nprocs=nprocs, executable=variant.executable, env=variant.env).check(workdir)
     with open(os.path.join(workdir, "log.lammps")) as fh:
         loop, cpu, split, builds, iterations = parse_timing(fh.read(), steps)
     return dict(loop=loop, cpu=cpu, split=split, builds=builds, iterations=iterations)
@@ -183,7 +179,7 @@ def cost_table(out, sizes, repeats, steps, nngb, hcp_size):
     for n_left, kind in cases:
         scene = tube(n_left, kind)
         samples = {s: [] for s in SCHEMES}
-        for rep in range(repeats):
+        for _ in range(repeats):
             for scheme in SCHEMES:
                 samples[scheme].append(time_run(
                     scene, scheme, f"{out}/cost/{kind}{n_left}/{scheme.replace('/', '_')}", nngb, steps))
@@ -198,7 +194,7 @@ def mpi_table(out, n_left, repeats, steps, nngb):
     rows = []
     for scheme in ("disph",):
         loops = {1: [], 2: []}
-        for rep in range(repeats):
+        for _ in range(repeats):
             for nprocs in (1, 2):
                 r = time_run(scene, scheme, f"{out}/mpi/np{nprocs}", nngb, steps, nprocs=nprocs)
                 loops[nprocs].append(r["loop"])
@@ -219,7 +215,7 @@ def compare(out, revs, sizes, repeats, steps, nngb, hcp_size):
         scene = tube(n_left, kind)
         for scheme in ("disph", "ssph"):
             samples = [[] for _ in variants]
-            for rep in range(repeats):
+            for _ in range(repeats):
                 for k, variant in enumerate(variants):
                     samples[k].append(time_run(scene, scheme, f"{out}/compare/runs/{kind}{n_left}/"
                                                f"{scheme}/{k}", nngb, steps, variant=variant))
@@ -312,14 +308,12 @@ def square_pareto(out, sizes):
     """The 2-D hydrostatic square (rho 4 | 1, P = 2.5, gamma 1.4 so that
     sph/idealgas takes part) at several resolutions, to t = 2: corner loss
     (1 - corner retention) and L1(P - 2.5) against wall time for each scheme."""
-    from sphdi import validate
-
     points = []
     for n in sizes:
         sq = scenes.square(n=n, dimension=2, gamma=SQUARE_GAMMA)
         for scheme in SCHEMES:
             res = run.run(sq, scheme, [SQUARE_T], f"{out}/square/{n}/{scheme.replace('/', '_')}")
-            m = validate.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
+            m = analysis.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
             points.append(dict(scheme=scheme, n_out=n, n=sq.n, wall=res.wall, steps=res.steps,
                                t=res.snapshots[-1]["time"], corner_loss=1.0 - m["corner_retention"],
                                p_l1=m["p_l1"]))
@@ -362,7 +356,8 @@ def markdown(results):
              "disph/h's list per step (sph/idealgas: LAMMPS' reneighborings) and the mean h",
              "evaluations per particle and step; the glass the package starts from, the hcp",
              "lattice as an extra row.", "",
-             "| N | lattice | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm | Output | builds/step | h evals |",
+             "| N | lattice | scheme | wall us | CPU us | / sph/idealgas | Pair | Modify (list + solve) | Neigh | Comm "
+             "| Output | builds/step | h evals |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results["cost"]:
         s = r["split_us"]

@@ -1,8 +1,9 @@
 """The viscosity switches of pair disph measured on the small cases where they matter:
 the 3-D Sod tube (L1 of the density, the contact blip), the 3-D Sedov blast with
-plain DISPH (k = 1; also with mm97 and cd10 given each other's alpha_max), the equal-mass 10:1 contact square and the sharp 4:1
-Kelvin-Helmholtz layer of doc/validation.md (2-D, n = 32), each with switch none,
-balsara, mm97 and cd10 (their defaults). Every run is small (< 2-3 min on one core).
+plain DISPH (k = 1; also with mm97 and cd10 given each other's alpha_max), the
+equal-mass 10:1 contact square and the sharp 4:1 Kelvin-Helmholtz layer of
+doc/validation.md (2-D, n = 32), each with switch none, balsara, mm97 and cd10
+(their defaults). Every run is small (< 2-3 min on one core).
 
     .venv/bin/python bench/viscosity_switches.py [--only sod sedov contact kh] [--out DIR]
 

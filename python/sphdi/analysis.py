@@ -2,13 +2,17 @@
 
 Contents
 --------
-* Exact Riemann solver for an ideal gas (Toro 2009, *Riemann Solvers and
-  Numerical Methods for Fluid Dynamics*, 3rd ed., chapter 4) and its use for
-  the mirrored Sod tube built by :func:`sphdi.scenes.sod`.
+* :func:`exact_riemann`, :func:`sod_tube_exact`: the exact Riemann solution and
+  the mirrored Sod tube, from :mod:`sphdi.exact.riemann`.
 * Error norms: :func:`l1_error`, :func:`contact_blip`, :func:`observed_order`.
 * Kelvin-Helmholtz mode amplitude (McNally, Lyra & Passy 2012, ApJS 201, 18,
   definition quoted in their reference table) and the KH growth time.
 * Hydrostatic-square shape metrics (the hydrostatic test of Saitoh & Makino 2013).
+* The metrics of the validation tests (:mod:`sphdi.validate`): :func:`sod_metrics`,
+  :func:`kh_amplitudes`, :func:`growth_rate`, :func:`square_metrics_nd`.
+* The metrics of the stability envelope (:mod:`sphdi.extremes`): a kernel mass
+  density the same for every scheme, the conditioning 1/(n dV), binned profiles
+  and their peak, the energy error of a run, nearest-neighbor distances.
 * Zel'dovich pancake: errors against the exact solution before the caustic
   (:func:`zeldovich_errors`), shock and central entropy after it (:func:`pancake_shock`).
 * :class:`Snapshot` / :func:`snapshot`: the particles at one time by name, made
@@ -27,6 +31,9 @@ Conventions
 from dataclasses import dataclass
 
 import numpy as np
+
+from . import sph
+from .exact.riemann import exact_riemann, sod_tube_exact  # noqa: F401  (part of this module's interface)
 
 # ---------------------------------------------------------------------------
 # Snapshots
@@ -99,7 +106,8 @@ def snapshot(data, scene=None, gamma=None, mass=None):
 
     Missing quantities come from ``scene`` (mass and gamma per type) or from
     ``mass`` / ``gamma``; P = (gamma_t - 1) rho u wherever gamma and u are
-    known (the pressure at the snapshot's time), else the data's own P.  What cannot be had is None (:meth:`Snapshot.require` names it)."""
+    known (the pressure at the snapshot's time), else the data's own P.  What cannot be had is None
+    (:meth:`Snapshot.require` names it)."""
     if isinstance(data, Snapshot):
         return data
     if not isinstance(data, dict):
@@ -142,226 +150,224 @@ def snapshot(data, scene=None, gamma=None, mass=None):
 
 
 # ---------------------------------------------------------------------------
-# Exact Riemann solver (Toro 2009, chapter 4)
+# Metrics of the validation tests (sphdi.validate): Sod, Kelvin-Helmholtz, square
 # ---------------------------------------------------------------------------
 
 
-def _pressure_function(p, rho_k, p_k, a_k, gamma):
-    """Toro eqs. (4.6)-(4.7): f_K(p) and its derivative for one side K.
+def sod_metrics(scene, data, t=None, nngb=None):
+    """Errors of one Sod snapshot against the exact solution (whole mirrored tube).
 
-    Shock branch (p > p_K), Toro (4.6)/(4.37):
-        f = (p - p_K) sqrt(A_K / (p + B_K)),  A_K = 2/((g+1) rho_K),  B_K = (g-1)/(g+1) p_K
-    Rarefaction branch (p <= p_K), Toro (4.7)/(4.37):
-        f = 2 a_K/(g-1) [(p/p_K)^((g-1)/(2g)) - 1]
+    ``data``: the snapshot, any form :func:`snapshot` reads (a run's snapshot, a
+    dump, a user's arrays); ``t``: its time (default: the snapshot's own);
+    ``scene``: the Sod scene (its states and particle mass).
+
+    L1(q) = mean over all particles of |q_i - q_exact(x_i)| for q = rho, P, vx
+    (:func:`l1_error`); the pressure blip is :func:`contact_blip` over both
+    contacts (|x|), within one smoothing length of the low-density side of the
+    contact, h_c (from the exact post-shock density rho*_R and NNGB), of the exact
+    contact position.
     """
-    g = gamma
-    if p > p_k:
-        a_coef = 2.0 / ((g + 1.0) * rho_k)
-        b_coef = (g - 1.0) / (g + 1.0) * p_k
-        root = np.sqrt(a_coef / (p + b_coef))
-        f = (p - p_k) * root
-        df = root * (1.0 - 0.5 * (p - p_k) / (b_coef + p))
-    else:
-        ratio = p / p_k
-        f = 2.0 * a_k / (g - 1.0) * (ratio ** ((g - 1.0) / (2.0 * g)) - 1.0)
-        df = ratio ** (-(g + 1.0) / (2.0 * g)) / (rho_k * a_k)
-    return f, df
+    snap = snapshot(data, scene).require("P", *(("time",) if t is None else ()))
+    t = snap.time if t is None else t
+    x, p = snap.x[:, 0], snap.P
+    exact = sod_tube_exact(x, t, scene.meta)
+    folded = sod_tube_exact(np.abs(x), t, scene.meta)
+    h_c = sph.smoothing_length(folded["rho_star_r"] / scene.mass[0], scene.dimension, nngb)
+    # exact profile on a fine grid for l1_error's interpolation
+    grid = np.linspace(-1.0, 1.0, 20001)[:-1]
+    ex_grid = sod_tube_exact(grid, t, scene.meta)
+    return dict(
+        l1_rho=l1_error(x, snap.rho, grid, ex_grid["rho"]),
+        l1_p=l1_error(x, p, grid, ex_grid["p"]),
+        l1_vx=l1_error(x, snap.v[:, 0], grid, ex_grid["u"]),
+        blip=contact_blip(np.abs(x), p, t, folded, h_c),
+        blip_halfwidth=float(h_c),
+        p_star=float(exact["p_star"]), x_contact=float(folded["x_contact"]),
+        rarefaction_plateau=_plateau(np.abs(x), p, folded),
+        star_density=_plateau(np.abs(x), snap.rho, folded),
+        rho_star=float(exact["rho_star_l"]),
+        # the pressure of the right star state (contact to shock) against the left one's
+        contact_step=(_plateau(np.abs(x), p, folded, ("x_contact", "x_shock_r"))
+                      - _plateau(np.abs(x), p, folded)) / float(exact["p_star"]),
+    )
 
 
-def _star_state(rho_l, p_l, u_l, rho_r, p_r, u_r, gamma, tol=1e-12, max_iter=200):
-    """Star-region pressure and velocity by Newton iteration (Toro section 4.3).
-
-    Initial guess: two-rarefaction approximation (Toro eq. 4.46), which is
-    positive whenever no vacuum forms.  f(p) = f_L + f_R + (u_R - u_L) is
-    monotone increasing and concave, so after at most one step the iteration
-    approaches the root from below; negative iterates are clipped to a tiny
-    positive floor as in Toro's routine STARPU.
-    """
-    g = gamma
-    a_l = np.sqrt(g * p_l / rho_l)
-    a_r = np.sqrt(g * p_r / rho_r)
-    du = u_r - u_l
-    # Pressure positivity condition, Toro eq. (4.40).
-    if 2.0 * (a_l + a_r) / (g - 1.0) <= du:
-        raise ValueError("initial states generate a vacuum (Toro eq. 4.40 violated)")
-    z = (g - 1.0) / (2.0 * g)
-    p = ((a_l + a_r - 0.5 * (g - 1.0) * du) / (a_l / p_l**z + a_r / p_r**z)) ** (1.0 / z)
-    floor = 1e-14 * max(p_l, p_r)
-    for _ in range(max_iter):
-        f_l, df_l = _pressure_function(p, rho_l, p_l, a_l, g)
-        f_r, df_r = _pressure_function(p, rho_r, p_r, a_r, g)
-        p_new = max(p - (f_l + f_r + du) / (df_l + df_r), floor)
-        change = 2.0 * abs(p_new - p) / (p_new + p)
-        p = p_new
-        if change < tol:
-            break
-    else:
-        raise RuntimeError("Newton iteration for the star pressure did not converge")
-    f_l, _ = _pressure_function(p, rho_l, p_l, a_l, g)
-    f_r, _ = _pressure_function(p, rho_r, p_r, a_r, g)
-    u = 0.5 * (u_l + u_r) + 0.5 * (f_r - f_l)  # Toro eq. (4.9)
-    return p, u, a_l, a_r
+def _plateau(x, p, exact, region=("x_tail_l", "x_contact")):
+    """Median of ``p`` (P, or rho) over the particles in the middle half of a
+    region of the exact solution: by default between the rarefaction tail and
+    the contact (the left, dense star state), a check of the rarefaction plateau."""
+    lo, hi = exact[region[0]], exact[region[1]]
+    span = hi - lo
+    sel = (x > lo + 0.25 * span) & (x < hi - 0.25 * span)
+    return float(np.median(p[sel])) if sel.any() else float("nan")
 
 
-def exact_riemann(rho_l, p_l, u_l, rho_r, p_r, u_r, gamma, x, t, x0=0.0):
-    """Exact solution of the 1-D Riemann problem for an ideal gas (Toro chapter 4).
-
-    Left state (rho_l, p_l, u_l) for x < x0 and right state for x > x0 at t = 0;
-    any ratio of specific heats gamma > 1.  All four wave patterns are handled
-    (shock or rarefaction on each side, Toro section 4.5 sampling).
-
-    Parameters
-    ----------
-    x : array_like
-        Positions at which the solution is sampled.
-    t : float
-        Time (>= 0).  At t = 0 the initial discontinuity is returned.
-
-    Returns
-    -------
-    dict with
-        ``rho``, ``p``, ``u``, ``e`` : arrays at x (e = p/((gamma-1) rho), the
-        specific internal energy);
-        ``p_star``, ``u_star``, ``rho_star_l``, ``rho_star_r`` : star region;
-        ``left_wave``, ``right_wave`` : ``'shock'`` or ``'rarefaction'``;
-        ``x_contact`` : contact position x0 + u_star t;
-        ``x_shock_l``, ``x_shock_r`` : shock positions (NaN for a rarefaction);
-        ``x_head_l``, ``x_tail_l``, ``x_head_r``, ``x_tail_r`` : rarefaction
-        head/tail positions (NaN for a shock);
-        ``x0``, ``t``, ``gamma`` : the inputs.
-
-    Raises
-    ------
-    ValueError if the states generate a vacuum (Toro eq. 4.40) or t < 0.
-    """
-    if t < 0:
-        raise ValueError("t must be non-negative")
-    g = float(gamma)
-    p_star, u_star, a_l, a_r = _star_state(rho_l, p_l, u_l, rho_r, p_r, u_r, g)
-    gm, gp = (g - 1.0) / (g + 1.0), (g + 1.0) / (2.0 * g)
-    sol = {"p_star": p_star, "u_star": u_star, "x0": x0, "t": t, "gamma": g}
-    nan = float("nan")
-
-    # Left wave (Toro 4.5.1 / 4.5.2).
-    if p_star > p_l:
-        ratio = p_star / p_l
-        rho_star_l = rho_l * (ratio + gm) / (gm * ratio + 1.0)  # Toro eq. (4.50)
-        s_shock_l = u_l - a_l * np.sqrt(gp * ratio + (g - 1.0) / (2.0 * g))  # eq. (4.52)
-        sol.update(left_wave="shock", x_shock_l=x0 + s_shock_l * t, x_head_l=nan, x_tail_l=nan)
-    else:
-        rho_star_l = rho_l * (p_star / p_l) ** (1.0 / g)  # Toro eq. (4.53)
-        a_star_l = a_l * (p_star / p_l) ** ((g - 1.0) / (2.0 * g))  # eq. (4.54)
-        s_head_l, s_tail_l = u_l - a_l, u_star - a_star_l  # eq. (4.55)
-        sol.update(left_wave="rarefaction", x_shock_l=nan,
-                   x_head_l=x0 + s_head_l * t, x_tail_l=x0 + s_tail_l * t)
-    # Right wave (Toro 4.5.2).
-    if p_star > p_r:
-        ratio = p_star / p_r
-        rho_star_r = rho_r * (ratio + gm) / (gm * ratio + 1.0)  # Toro eq. (4.57)
-        s_shock_r = u_r + a_r * np.sqrt(gp * ratio + (g - 1.0) / (2.0 * g))  # eq. (4.59)
-        sol.update(right_wave="shock", x_shock_r=x0 + s_shock_r * t, x_head_r=nan, x_tail_r=nan)
-    else:
-        rho_star_r = rho_r * (p_star / p_r) ** (1.0 / g)  # Toro eq. (4.60)
-        a_star_r = a_r * (p_star / p_r) ** ((g - 1.0) / (2.0 * g))  # eq. (4.61)
-        s_head_r, s_tail_r = u_r + a_r, u_star + a_star_r  # eq. (4.62)
-        sol.update(right_wave="rarefaction", x_shock_r=nan,
-                   x_head_r=x0 + s_head_r * t, x_tail_r=x0 + s_tail_r * t)
-    sol.update(rho_star_l=rho_star_l, rho_star_r=rho_star_r, x_contact=x0 + u_star * t)
-
-    x = np.asarray(x, dtype=float)
-    rho = np.empty_like(x)
-    p = np.empty_like(x)
-    u = np.empty_like(x)
-    if t == 0:
-        left = x < x0
-        rho[:], p[:], u[:] = np.where(left, rho_l, rho_r), np.where(left, p_l, p_r), np.where(left, u_l, u_r)
-    else:
-        s = (x - x0) / t
-        left = s <= u_star
-        # Left of the contact.
-        if sol["left_wave"] == "shock":
-            undisturbed = left & (s <= s_shock_l)
-            star = left & (s > s_shock_l)
-            fan = np.zeros_like(left)
+def kh_amplitudes(scene, snapshots):
+    """Mode amplitude of every snapshot: McNally's definition for the McNally
+    scene, its generalisation (wavelength 0.5, interfaces at y = 0.25, 0.75) for
+    the sharp 4:1 setup; particle volumes m / rho.  ``snapshots``: any forms
+    :func:`snapshot` reads."""
+    out = []
+    for data in snapshots:
+        s = snapshot(data, scene).require("mass")
+        volume = s.mass / s.rho
+        x, y, vy = s.x[:, 0], s.x[:, 1], s.v[:, 1]
+        if scene.meta.get("variant") == "mcnally":
+            out.append(kh_mode_amplitude_mcnally(x, y, vy, volume))
         else:
-            undisturbed = left & (s <= s_head_l)
-            star = left & (s >= s_tail_l)
-            fan = left & ~undisturbed & ~star
-        rho[undisturbed], p[undisturbed], u[undisturbed] = rho_l, p_l, u_l
-        rho[star], p[star], u[star] = rho_star_l, p_star, u_star
-        # Left fan, Toro eq. (4.56).
-        c = 2.0 / (g + 1.0) + (g - 1.0) / ((g + 1.0) * a_l) * (u_l - s[fan])
-        rho[fan] = rho_l * c ** (2.0 / (g - 1.0))
-        u[fan] = 2.0 / (g + 1.0) * (a_l + 0.5 * (g - 1.0) * u_l + s[fan])
-        p[fan] = p_l * c ** (2.0 * g / (g - 1.0))
-        # Right of the contact.
-        right = ~left
-        if sol["right_wave"] == "shock":
-            undisturbed = right & (s >= s_shock_r)
-            star = right & (s < s_shock_r)
-            fan = np.zeros_like(right)
-        else:
-            undisturbed = right & (s >= s_head_r)
-            star = right & (s <= s_tail_r)
-            fan = right & ~undisturbed & ~star
-        rho[undisturbed], p[undisturbed], u[undisturbed] = rho_r, p_r, u_r
-        rho[star], p[star], u[star] = rho_star_r, p_star, u_star
-        # Right fan, Toro eq. (4.63).
-        c = 2.0 / (g + 1.0) - (g - 1.0) / ((g + 1.0) * a_r) * (u_r - s[fan])
-        rho[fan] = rho_r * c ** (2.0 / (g - 1.0))
-        u[fan] = 2.0 / (g + 1.0) * (-a_r + 0.5 * (g - 1.0) * u_r + s[fan])
-        p[fan] = p_r * c ** (2.0 * g / (g - 1.0))
-    sol.update(rho=rho, p=p, u=u, e=p / ((g - 1.0) * rho))
-    return sol
+            out.append(kh_mode_amplitude(x, y, vy, volume, scene.meta["wavelength"],
+                                                  scene.meta["y_interfaces"]))
+    return np.array(out)
 
 
-def sod_tube_exact(x, t, meta):
-    """Exact solution for the mirrored periodic shock tube of :func:`sphdi.scenes.sod`.
+def growth_rate(t, M, window):
+    """Largest e-folding rate of M over any time interval of length ``window``
+    (log-slope between samples), in 1/time."""
+    t, M = np.asarray(t), np.asarray(M)
+    best = -np.inf
+    for i in range(len(t)):
+        j = np.searchsorted(t, t[i] + window - 1e-12)
+        if j < len(t):
+            best = max(best, np.log(M[j] / M[i]) / (t[j] - t[i]))
+    return float(best)
 
-    The tube is x in [-1, 1) (periodic), dense state for |x| < 0.5, sparse state
-    otherwise, so there are two mirror-image Riemann problems at x = +-0.5.  The
-    solution for 0 <= x < 1 is the Riemann problem at x0 = +0.5 (dense on the
-    left); for -1 <= x < 0 it is the mirror image: rho(x) = rho(-x),
-    p(x) = p(-x), u(x) = -u(-x).  This is exact only while the waves of the two
-    interfaces have not met, i.e. for t <= ``valid_until`` (returned in the
-    dict; ValueError if t exceeds it).
 
-    ``meta`` is ``scene.meta`` of a Sod scene (keys ``left``, ``right`` with
-    ``rho``/``p``/``u``, ``gamma``, ``x_interface``, ``domain``).  Returns the
-    :func:`exact_riemann` dict for the +0.5 interface, sampled at x.
-    """
-    lo, hi = meta["domain"]
-    length = hi - lo
-    x_int = meta["x_interface"]
-    left, right = meta["left"], meta["right"]
-    g = meta["gamma"]
-    xm = lo + np.mod(np.asarray(x, dtype=float) - lo, length)
-    sign = np.where(xm < 0.0, -1.0, 1.0)
-    sol = exact_riemann(left["rho"], left["p"], left["u"], right["rho"], right["p"], right["u"],
-                        g, np.abs(xm), t, x0=x_int)
-    # Fastest left-going signal from +x_int must not cross x = 0, fastest
-    # right-going signal must not cross x = hi (where the mirror problem's waves arrive).
-    a_l = np.sqrt(g * left["p"] / left["rho"])
-    a_r = np.sqrt(g * right["p"] / right["rho"])
-    ps = sol["p_star"]
-    if sol["left_wave"] == "shock":
-        s_left = left["u"] - a_l * np.sqrt((g + 1) / (2 * g) * ps / left["p"] + (g - 1) / (2 * g))
-    else:
-        s_left = left["u"] - a_l
-    if sol["right_wave"] == "shock":
-        s_right = right["u"] + a_r * np.sqrt((g + 1) / (2 * g) * ps / right["p"] + (g - 1) / (2 * g))
-    else:
-        s_right = right["u"] + a_r
-    t_valid = np.inf
-    if s_left < 0:
-        t_valid = min(t_valid, x_int / -s_left)
-    if s_right > 0:
-        t_valid = min(t_valid, (hi - x_int) / s_right)
-    sol["valid_until"] = t_valid
-    if t > t_valid:
-        raise ValueError(f"t = {t} exceeds the validity time {t_valid:.4g} of the mirrored tube")
-    sol["u"] = sign * sol["u"]
-    return sol
+def square_metrics_nd(scene, snap0, snap, corner=0.05):
+    """The shape metrics of :func:`square_metrics` in D dimensions
+    (the same definitions with 2^D corner boxes; equal to it in 2-D).  ``snap0``,
+    ``snap``: the initial and a later snapshot, any forms
+    :func:`snapshot` reads."""
+    dim = scene.dimension
+    side, center = scene.meta["side"], np.asarray(scene.meta["center"])
+    half = 0.5 * side
+    snap0, snap = snapshot(snap0, scene), snapshot(snap, scene).require("P")
+    inner0 = snap0.type == 1
+
+    def offsets(s):
+        d = s.x[:, :dim] - center
+        return d - np.round(d)
+
+    def corner_index(d):
+        inside_c = np.all((np.abs(d) < half) & (np.abs(d) > half - corner), axis=1)
+        idx = np.sum((d > 0) * (2 ** np.arange(dim)), axis=1)
+        return np.where(inside_c, idx, -1)
+
+    d0, d1 = offsets(snap0), offsets(snap)
+    inside = np.all(np.abs(d1) < half, axis=1)
+    start = np.where(inner0, corner_index(d0), -1)
+    sel = start >= 0
+    v = snap.v[:, :dim]
+    p = snap.P
+    return dict(inside_fraction=float(np.mean(inside[inner0])),
+                corner_retention=float(np.mean(corner_index(d1)[sel] == start[sel])),
+                outer_intruders=int(np.count_nonzero(inside & ~inner0)),
+                v_rms=float(np.sqrt(np.mean(np.sum(v * v, axis=1)))),
+                p_l1=float(np.mean(np.abs(p - scene.meta["pressure"]))),
+                corner_particles=int(np.count_nonzero(sel)))
+
+
+# ---------------------------------------------------------------------------
+# Metrics of the stability envelope (sphdi.extremes): dumps with the columns
+# of compute disph/atom (c_st[1] = h, c_st[2] = n)
+# ---------------------------------------------------------------------------
+
+
+def mass_by_type(scene):
+    """The particle mass of every type of ``scene``, indexed by type (entry 0 unused)."""
+    out = np.zeros(int(scene.type.max()) + 1)
+    for t in np.unique(scene.type):
+        out[int(t)] = scene.mass[scene.type == t][0]
+    return out
+
+
+def positions(snapshot, dimension):
+    """(N, dimension) positions of a dump."""
+    return np.column_stack([snapshot[c] for c in "xyz"[:dimension]])
+
+
+def radius(snapshot, dimension, center=0.0):
+    """Distance of every particle of a dump from ``center``."""
+    return np.linalg.norm(positions(snapshot, dimension) - center, axis=1)
+
+
+def _periodic_tree(snapshot, scene):
+    """A k-d tree of a dump's positions in the periodic box of ``scene`` (shifted
+    to [0, size)); returns (tree, positions, box size)."""
+    from scipy.spatial import cKDTree
+
+    dim = scene.dimension
+    lo = np.array([b[0] for b in scene.box[:dim]])
+    size = np.array([b[1] - b[0] for b in scene.box[:dim]])
+    pos = np.mod(positions(snapshot, dim) - lo, size)
+    pos[pos >= size] = 0.0
+    return cKDTree(pos, boxsize=size), pos, size
+
+
+def kernel_density(snapshot, scene):
+    """rho_i = sum_j m_j W(r_ij, h_i) (cubic spline, support 2 h_i, j = i included)
+    with the h_i of the run (dump column c_st[1]): a mass density computed the
+    same way for every scheme, from where the particles are."""
+    dim = scene.dimension
+    tree, pos, size = _periodic_tree(snapshot, scene)
+    mass = mass_by_type(scene)[snapshot["type"].astype(int)]
+    h = snapshot["c_st[1]"]
+    sigma = sph.cubic_sigma(dim)
+    rho = np.empty(len(pos))
+    for i, nb in enumerate(tree.query_ball_point(pos, 2.0 * h)):
+        d = pos[nb] - pos[i]
+        d -= size * np.round(d / size)
+        s = np.linalg.norm(d, axis=1) / h[i]
+        w = sph.cubic_w(s)
+        rho[i] = sigma / h[i] ** dim * np.sum(mass[nb] * w)
+    return rho
+
+
+def conditioning(snapshot, scene):
+    """kappa_i = 1/(n_i dV_i) = rho_i/(m_i n_i): the inverse number density against
+    the scheme's volume element dV_i = m_i/rho_i (1 for equal-mass SSPH; DISPH
+    departs from 1 at contacts, by up to ~2 at ratio 10-100, and by decades where
+    cold particles sit next to hot ones).  Returns max kappa."""
+    mass = mass_by_type(scene)[snapshot["type"].astype(int)]
+    return float(np.max(snapshot["c_rho"] / (mass * snapshot["c_st[2]"])))
+
+
+def binned(r, q, edges, stat=np.mean):
+    """(centres, value) of q in the bins of r (empty bins dropped)."""
+    idx = np.digitize(r, edges) - 1
+    centres, values = [], []
+    for b in range(len(edges) - 1):
+        sel = idx == b
+        if sel.any():
+            centres.append(0.5 * (edges[b] + edges[b + 1]))
+            values.append(stat(q[sel]))
+    return np.array(centres), np.array(values)
+
+
+def peak_position(x, y):
+    """Position of the maximum of y(x), refined by the parabola through the
+    largest sample and its two neighbors (x equally spaced)."""
+    k = int(np.argmax(y))
+    if 0 < k < len(y) - 1:
+        y0, y1, y2 = y[k - 1:k + 2]
+        curvature = y0 - 2.0 * y1 + y2
+        if curvature < 0:
+            return float(x[k] + 0.5 * (y0 - y2) / curvature * (x[k + 1] - x[k]))
+    return float(x[k])
+
+
+def energy_error(thermo):
+    """max |E(t) - E(0)| / E(0) of kinetic + thermal energy over the thermo output."""
+    if not thermo or len(thermo.get("etotal", [])) == 0:
+        return float("nan")
+    e = thermo["etotal"]
+    return float(np.max(np.abs(e - e[0])) / abs(e[0]))
+
+
+def nearest_neighbor_distance(snapshot, scene):
+    """Distance of every particle of a dump to its nearest neighbor (periodic box of ``scene``)."""
+    tree, pos, _ = _periodic_tree(snapshot, scene)
+    d, _ = tree.query(pos, k=2)
+    return d[:, 1]
 
 
 # ---------------------------------------------------------------------------

@@ -2,13 +2,12 @@
 unmodified kspace solvers (Ewald/PPPM for periodic boxes, MSM for open ones),
 against slow references in sphdi.gravity; momentum, 1 vs 2 MPI ranks, error
 messages, restart, and the Evrard collapse with DISPH and SSPH at CI size."""
-import os
-
 import numpy as np
 import pytest
 
 import sphdi
 from mpi_run import lmp_mpi, ranks, read_last_dump
+from sphdi import analysis, lammps_data, scenes
 from sphdi import gravity as gv
 
 HYBRID = "hybrid sph charge"
@@ -244,8 +243,10 @@ def test_energy_tallies_per_atom_sum_to_total(periodic_reference):
 
 
 def _write_data(path, x, types, lo, hi):
-    gv.write_gravity_data(path, x, np.zeros_like(x), TYPE_MASS, types, np.ones(len(x)),
-                          np.ones(len(x)), list(zip(lo, hi)))
+    mass = np.array([TYPE_MASS[int(t)] for t in types])
+    scene = scenes.Scene(x, np.zeros_like(x), mass, 1.0 / mass, np.ones(len(x)), types, tuple(zip(lo, hi)), 3,
+                         (False,) * 3, gv.GAMMA)
+    lammps_data.write_data(path, scene, atom_style="hybrid sph charge")
 
 
 def _mpi_script(boundary, kspace, cut, steps, newton="on"):
@@ -404,7 +405,7 @@ def test_evrard_collapse_conserves_energy(tmp_path, scheme):
     assert np.allclose(th["etotal"], th["ke"] + th["ethermal"] + th["egrav"], rtol=1e-9, atol=1e-10)
     e0 = th["etotal"][0]
     assert e0 == pytest.approx(0.05 - 2 / 3, abs=0.03)        # softened, discrete sphere
-    assert gv.energy_drift(th) < 0.02
+    assert analysis.energy_error(th) < 0.02
     # the collapse happened: thermal energy grew many times, maximum compression near t ~ 1.2
     assert th["ethermal"].max() > 15 * th["ethermal"][0]
     assert 0.9 < gv.max_compression_time(th) < 1.5
@@ -412,10 +413,10 @@ def test_evrard_collapse_conserves_energy(tmp_path, scheme):
 
 def test_evrard_initial_potential_matches_direct_sum():
     """The potential energy LAMMPS tallies (pair grav/cut) is the reference N^2 sum."""
-    sc = gv.evrard_scene(300)
-    x, m = sc["x"], sc["mass"]
+    sc = scenes.evrard(300)
+    x, m = sc.x, sc.mass
     _, eref = gv.direct_gravity(x, m, 1.0, 0.1)
-    lmp = make_system(x, np.ones(sc["n"], int), {1: m[0]}, (-4, -4, -4), (4, 4, 4), "f f f",
+    lmp = make_system(x, np.ones(sc.n, int), {1: m[0]}, (-4, -4, -4), (4, 4, 4), "f f f",
                       "pair_style grav/cut 1.0 0.1 10\npair_coeff * *\nneigh_modify one 2000")
     _, e = run0_forces(lmp)
     lmp.close()
@@ -430,6 +431,6 @@ def test_evrard_msm_follows_direct_sum(tmp_path):
     direct = gv.run_evrard(str(tmp_path / "direct"), gravity="direct", **kw)
     msm = gv.run_evrard(str(tmp_path / "msm"), gravity="msm", cutoff=0.6,
                         msm_modify="mesh 32 32 32 order 6", box_half=2.0, **kw)
-    assert gv.energy_drift(msm) < 2e-3
+    assert analysis.energy_error(msm) < 2e-3
     assert np.allclose(msm["egrav"], direct["egrav"], rtol=2e-3)
     assert np.allclose(msm["ke"], direct["ke"], rtol=2e-2, atol=1e-3)

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from sphdi import analysis, gravity, lammps_data, plots, run, scenes, validate
+from sphdi import analysis, gravity, lammps_data, plots, run, scenes
 
 
 def uniform_2d(n=8):
@@ -39,6 +39,28 @@ def test_a_run_of_a_fixed_number_of_steps_with_extra_thermo_columns(tmp_path):
     with open(os.path.join(str(tmp_path), "log.lammps")) as fh:
         header = [line.split() for line in fh if line.startswith("   Step")]
     assert header[-1][-2:] == ["f_h[8]", "f_h[9]"]
+
+
+def test_a_finished_run_is_read_back_from_the_cache_not_rerun(tmp_path):
+    """run.run with a RunCache: the same scene and input in the same directory is
+    the earlier run read back (its snapshots and wall time, no new log); another
+    input, or the same one without a cache, runs again; a run directory whose
+    dumps are gone runs again too."""
+    workdir, cache, times = str(tmp_path), run.RunCache(), [0.05]
+    log = os.path.join(workdir, "log.lammps")
+    first = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    stamp = os.stat(log).st_mtime_ns
+    again = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns == stamp and again.wall == first.wall
+    np.testing.assert_array_equal(again.snapshots[-1]["x"], first.snapshots[-1]["x"])
+    for name in os.listdir(workdir):
+        if name.startswith("dump.t."):
+            os.remove(os.path.join(workdir, name))
+    rerun = run.run(uniform_2d(), "disph", times, workdir, options=run.Options(progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns != stamp and len(rerun.snapshots) == 2
+    stamp = os.stat(log).st_mtime_ns
+    run.run(uniform_2d(), "disph", times, workdir, options=run.Options(cfl=0.2, progress=False), cache=cache)
+    assert os.stat(log).st_mtime_ns != stamp
 
 
 def test_a_forced_courant_warning_is_reported_once_with_its_count(tmp_path, capsys):
@@ -115,19 +137,13 @@ def test_two_gases_each_with_its_own_gamma(tmp_path, scheme):
         assert np.ptp(p) / p.mean() < 1e-9, "a pressure step at the contact of the two gases"
 
 
-def evrard_as_scene(n):
-    e = gravity.evrard_scene(n)
-    return scenes.Scene(e["x"], e["v"], e["mass"], e["u"], e["rho"], np.ones(e["n"], int), ((-4.0, 4.0),) * 3,
-                        3, (False, False, False), gravity.GAMMA, {"name": "evrard"}), e
-
-
 def test_run_with_gravity_gives_the_forces_of_the_gravity_driver(tmp_path):
     """The same particles through run.run(options.gravity) and through the
     Evrard input of sphdi.gravity (pair grav/cut over every pair): the same
     forces on every particle to round-off.  The smoothing lengths are solved to
     1e-12 in both (fix disph/h's default tolerance 1e-4 would leave differences
     of that order between two neighbor-list orders)."""
-    scene, e = evrard_as_scene(300)
+    scene = scenes.evrard(300)
     soft, tight = 0.1, "hmax 8.0 tol 1e-12"
     options = run.Options(nngb=50, viscosity=(1.0, 2.0), switch="balsara", extra_fix_h=tight,
                           extra_columns="fx fy fz", gravity=gravity.Gravity(soft, style="cut"))
@@ -141,9 +157,8 @@ def test_run_with_gravity_gives_the_forces_of_the_gravity_driver(tmp_path):
     ours = lammps_data.read_dump(tmp_path / "run" / "forces")[0]
     ref_dir = tmp_path / "driver"
     ref_dir.mkdir()
-    gravity.write_gravity_data(str(ref_dir / "evrard.data"), e["x"], e["v"], {1: e["mass"][0]}, np.ones(e["n"], int),
-                               e["mass"] * e["u"], e["rho"], ((-4.0, 4.0),) * 3)
-    ref_script = gravity.evrard_input("disph", softening=soft, n=e["n"], t_end=0.0, gravity="direct")
+    lammps_data.write_data(str(ref_dir / "evrard.data"), scene, atom_style="hybrid sph charge")
+    ref_script = gravity.evrard_input("disph", softening=soft, n=scene.n, t_end=0.0, gravity="direct")
     with open(ref_dir / "in.evrard", "w") as fh:
         fh.write(ref_script + f"fix h all disph/h 50 {tight}\nrun 0\n" + full)
     run.execute("in.evrard", str(ref_dir))
@@ -210,7 +225,7 @@ def test_sod_profiles_and_metrics_of_a_users_snapshot(tmp_path):
     # a dump-like dict (c_rho, c_e = m u): the pressure comes from the scene's gamma
     dump_like = dict(x=x, y=scene.x[:, 1], vx=exact["u"], type=scene.type, c_rho=exact["rho"],
                      c_e=scene.mass * exact["e"])
-    m = validate.sod_metrics(scene, dump_like, t)
+    m = analysis.sod_metrics(scene, dump_like, t)
     assert m["l1_p"] == pytest.approx(col["l1_p"], abs=1e-12)
 
 
