@@ -58,6 +58,11 @@
         1.5, shock and central entropy at z = 0, SWIFT-layout snapshots pancake_*.hdf5;
         see doc/cosmology.md.
 
+    python -m sphdi lcdm [--n 32] [--formulation disph ssph] [--out DIR] [--figures DIR]
+        A flat Lambda-CDM box, 2 x n^3 gas + dark matter from z = 49 to 0 (DISPH or SSPH,
+        PPPM gravity, fix disph/cosmo): the Layzer-Irvine energy equation, the wall-time
+        split, SWIFT-layout snapshots lcdm_*.hdf5 and figures; see doc/cosmology.md.
+
     python -m sphdi ics-to-data FILE.hdf5 -o FILE.data [--length-unit kpc ...]
         SWIFT or GADGET HDF5 initial conditions -> LAMMPS data file.
 
@@ -239,7 +244,7 @@ def run_target(target, n=None, scheme="disph", times=None, out=None, nprocs=1, d
 
 
 # subcommands whose options their own module parses: name -> module of sphdi
-DELEGATED = {"extremes": "extremes", "gravity": "gravity", "cosmo-ics": "cosmo_scenes", "linear-growth": "linear_growth", "pancake": "pancake"}
+DELEGATED = {"extremes": "extremes", "gravity": "gravity", "cosmo-ics": "cosmo_scenes", "linear-growth": "linear_growth", "pancake": "pancake", "lcdm": "lcdm"}
 
 
 def build_parser():
@@ -261,6 +266,8 @@ def build_parser():
     sub.add_parser("ics-to-data", add_help=False, help="SWIFT/GADGET HDF5 ICs -> LAMMPS data file")
     sub.add_parser("pancake", add_help=False,
                    help="the Zel'dovich pancake (options: python -m sphdi pancake --help)")
+    sub.add_parser("lcdm", add_help=False,
+                   help="a Lambda-CDM box with gas and dark matter (options: python -m sphdi lcdm --help)")
 
     def lattice_option(p):
         p.add_argument("--lattice", default="glass", choices=("glass", "cubic", "hex", "hcp"),

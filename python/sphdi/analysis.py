@@ -621,3 +621,64 @@ def pancake_shock(x, temperature, entropy, temperature_cold, entropy_initial, ce
             "shocked_fraction": float(np.mean(shocked)),
             "central_entropy": float(np.median(np.asarray(entropy)[inner])) / entropy_initial,
             "central_temperature": t_centre}
+
+
+def layzer_irvine(a, kinetic, comoving_thermal, comoving_potential, gamma):
+    """The cosmic energy (Layzer-Irvine) equation of a comoving run, from the energies
+    after each step: a the scale factor, ``kinetic`` K = sum m v^2 / 2 with the
+    peculiar velocities, ``comoving_thermal`` sum m u_c (esph of fix disph/cosmo,
+    u_c = a^(3(gamma-1)) u), ``comoving_potential`` W_c, the gravitational energy
+    that grav/long + PPPM report from the comoving positions.  With U =
+    a^(-3(gamma-1)) sum m u_c and the peculiar potential energy W = (W_c - W_c,i) / a,
+
+        d(K + U + W)/dt + H (2K + W + 3(gamma-1) U) = 0
+
+    (doc/cosmology.md).  A constant added to W_c drops out of the equation (its
+    C/a obeys d(C/a)/dt = -H C/a); W is measured from the initial W_c,i, the
+    energy of the particle lattice (positive: a lattice is anti-clustered against
+    the uniform background), which would otherwise dominate W at early times.
+    The H term is integrated over ln a, H dt = d ln a, with the trapezoid rule
+    over the steps (smooth in ln a).  Returns the arrays K, U, W, the integral, the
+    residual Delta(K + U + W) + integral, W_lattice = W_c,i, and ``violation``
+    |residual| / |W| at the end, ``max_violation`` the largest |residual| over the
+    run divided by the final |W|."""
+    a = np.asarray(a, float)
+    eps = 3.0 * (gamma - 1.0)
+    K = np.asarray(kinetic, float)
+    U = np.asarray(comoving_thermal, float) * a ** -eps
+    W_c = np.asarray(comoving_potential, float)
+    W = (W_c - W_c[0]) / a
+    source = 2.0 * K + W + eps * U
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (source[1:] + source[:-1]) * np.diff(np.log(a)))])
+    energy = K + U + W
+    residual = energy - energy[0] + integral
+    return dict(a=a, K=K, U=U, W=W, integral=integral, residual=residual, W_lattice=float(W_c[0]),
+                violation=float(abs(residual[-1]) / abs(W[-1])),
+                max_violation=float(np.max(np.abs(residual)) / abs(W[-1])))
+
+
+def clustering(snap, n_grid, overdensity=10.0):
+    """Clustering of a cosmological :class:`sphdi.snapshots.Snapshot`: the variance of
+    the CIC density contrast of the dark matter and of the gas on an n_grid^3 mesh,
+    the median gas temperature (K), the slope of log T against log rho of the gas
+    (nan while the densities are uniform) and the mean temperature of the gas
+    above ``overdensity`` times its mean density over that of the gas below the
+    mean (means, not medians: DISPH gives cold particles next to hot ones too high
+    a density, see doc/cosmology.md)."""
+    from . import cosmo_scenes, units
+
+    box = float(snap.box[0])
+    gas, dm = snap.particles[0], snap.particles[1]
+    temperature = units.temperature_from_internal_energy(gas["InternalEnergies"], snap.mu, snap.gamma)
+    rho = gas["Densities"] / (gas["Masses"].sum() / box ** 3)
+    result = {f"{name}_variance": float(np.var(cosmo_scenes.cic_density(p["Coordinates"], box, n_grid)))
+              for name, p in (("dm", dm), ("gas", gas))}
+    result["median_temperature"] = float(np.median(temperature))
+    log_rho = np.log10(rho)
+    result["temperature_density_slope"] = (float(np.polyfit(log_rho, np.log10(temperature), 1)[0])
+                                           if np.std(log_rho) > 1e-6 else float("nan"))
+    dense, thin = rho > overdensity, rho < 1.0
+    result["dense_over_thin_temperature"] = (float(np.mean(temperature[dense]) / np.mean(temperature[thin]))
+                                             if dense.any() and thin.any() else float("nan"))
+    result["dense_fraction"] = float(dense.mean())
+    return result

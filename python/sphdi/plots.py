@@ -302,3 +302,48 @@ def pancake_profiles(profiles, path):
     axes[0, 0].legend(fontsize=7, markerscale=3)
     fig.suptitle("Zel'dovich pancake (Einstein-de Sitter, 64 Mpc/h, z_c = 1, T_i = 100 K)")
     return _save(fig, path)
+
+
+def temperature_density(snapshot_paths, path, title=""):
+    """The gas temperature-density diagram of SWIFT-layout snapshots (one panel
+    each): log T (K) against log rho / rho_mean of the gas, a 2-D histogram of the
+    particles.  ``snapshot_paths``: {label: path of a snapshot}."""
+    from . import snapshots, units
+
+    fig, axes = plt.subplots(1, len(snapshot_paths), figsize=(4.6 * len(snapshot_paths), 4.0), squeeze=False)
+    for ax, (label, snapshot_path) in zip(axes[0], snapshot_paths.items()):
+        snap = snapshots.read_snapshot(snapshot_path)
+        gas = snap.particles[snapshots.GAS]
+        rho = gas["Densities"] / (gas["Masses"].sum() / np.prod(snap.box))
+        temperature = units.temperature_from_internal_energy(gas["InternalEnergies"], snap.mu, snap.gamma)
+        counts, xe, ye = np.histogram2d(np.log10(rho), np.log10(temperature), bins=80)
+        ax.pcolormesh(xe, ye, np.log10(np.where(counts > 0, counts, np.nan)).T, cmap="viridis", shading="flat")
+        ax.set_xlabel("log10 rho_gas / <rho_gas>")
+        ax.set_title(f"{label} ({len(rho)} gas particles)", fontsize=9)
+    axes[0, 0].set_ylabel(f"log10 T (K), mu = {snap.mu:g}")
+    fig.suptitle(f"Gas temperature-density diagram, {title}")
+    return _save(fig, path)
+
+
+def projected_density(snapshot_path, path, title="", bins=128):
+    """Projected (along z) mass density maps of the gas and of the dark matter of a
+    SWIFT-layout snapshot, log10 of the surface density over its mean, a mass
+    histogram of the particles on a bins^2 grid."""
+    from . import snapshots
+
+    snap = snapshots.read_snapshot(snapshot_path)
+    box = snap.box
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.8))
+    for ax, (ptype, name) in zip(axes, ((snapshots.GAS, "gas"), (snapshots.DARK_MATTER, "dark matter"))):
+        p = snap.particles[ptype]
+        sigma, xe, ye = np.histogram2d(p["Coordinates"][:, 0], p["Coordinates"][:, 1], bins=bins,
+                                       range=((0, box[0]), (0, box[1])), weights=p["Masses"])
+        sigma = sigma / sigma.mean()
+        image = ax.imshow(np.log10(np.maximum(sigma, 1e-2)).T, origin="lower", extent=(0, box[0], 0, box[1]),
+                          cmap="magma", vmin=-1.0, vmax=2.0)
+        ax.set_title(name)
+        ax.set_xlabel("x (comoving Mpc)")
+    axes[0].set_ylabel("y (comoving Mpc)")
+    fig.colorbar(image, ax=axes, label="log10 Sigma / <Sigma>", shrink=0.85)
+    fig.suptitle(f"Projected density, {title}")
+    return _save(fig, path)

@@ -70,7 +70,14 @@ FIELDS = {
     "Densities": ((-3, 1, 0), lambda g: -3.0, False, "Co-moving mass densities of the particles"),
     "Pressures": ((-1, 1, -2), lambda g: -3.0 * g, True,
                   "Co-moving pressures of the particles, (gamma - 1) rho u"),
+    # (L, M, t, T): the only field in kelvin; derived from u when written (write_snapshot)
+    "Temperatures": ((0, 0, 0, 1), lambda g: 0.0, True,
+                     "Temperatures of the gas, (gamma - 1) mu m_p u / k_B with the constant mean molecular "
+                     "weight mu of HydroScheme (no ionisation model)"),
 }
+# mean molecular weight of the Temperatures (neutral primordial gas, that of the
+# initial conditions of sphdi.cosmo_scenes)
+DEFAULT_MU = 1.22
 
 # kernel support / h in SWIFT's convention (Dehnen & Aly 2012, table 1, 3-D)
 KERNEL_GAMMA = {"cubic": 1.825742, "wendland2": 1.936492, "wendland4": 2.207940}
@@ -91,6 +98,7 @@ class Snapshot:
     particles: dict = field(default_factory=dict)
     kernel: str = "cubic"
     run_name: str = "SPH-DI"
+    mu: float = DEFAULT_MU
 
     @property
     def redshift(self):
@@ -98,13 +106,14 @@ class Snapshot:
 
 
 def _unit_attributes(name, gamma, a):
-    (el, em, et), a_exp_of, _, description = FIELDS[name]
+    exps, a_exp_of, _, description = FIELDS[name]
+    el, em, et, etemp = (*exps, 0)[:4]
     a_exp = a_exp_of(gamma)
-    cgs = units.cgs_factor(el, em, et)
-    expression = " ".join(f"{u}^{e:g}" for u, e in (("cm", el), ("g", em), ("s", et)) if e) or "[ - ]"
+    cgs = units.cgs_factor(el, em, et, etemp)
+    expression = " ".join(f"{u}^{e:g}" for u, e in (("cm", el), ("g", em), ("s", et), ("K", etemp)) if e) or "[ - ]"
     return {
         "U_L exponent": [float(el)], "U_M exponent": [float(em)], "U_t exponent": [float(et)],
-        "U_I exponent": [0.0], "U_T exponent": [0.0],
+        "U_I exponent": [0.0], "U_T exponent": [float(etemp)],
         "a-scale exponent": [a_exp], "h-scale exponent": [0.0],
         "Conversion factor to CGS (not including cosmological corrections)": [cgs],
         "Conversion factor to physical CGS (including cosmological corrections)": [cgs * a ** a_exp],
@@ -167,12 +176,16 @@ def write_snapshot(path, snap):
         hydro.attrs["Scheme"] = np.bytes_("DISPH/SSPH (SPH-DI for LAMMPS)")
         hydro.attrs["Kernel function"] = np.bytes_(_KERNEL_NAMES[snap.kernel])
         hydro.attrs["Kernel gamma"] = [KERNEL_GAMMA[snap.kernel]]
+        hydro.attrs["Mean molecular weight"] = [snap.mu]
         f.create_group("GravityScheme")
         f.create_group("SubgridScheme")
         code = f.create_group("Code")
         code.attrs["Code"] = np.bytes_("SPH-DI (LAMMPS plugin), SWIFT snapshot layout")
         for ptype, fields in sorted(snap.particles.items()):
             g = f.create_group(f"PartType{ptype}")
+            if "InternalEnergies" in fields:   # SWIFT's gas temperature, in K
+                fields = {**fields, "Temperatures": units.temperature_from_internal_energy(
+                    fields["InternalEnergies"], snap.mu, snap.gamma)}
             for name, values in fields.items():
                 data = np.asarray(values)
                 _, a_exp_of, physical, _ = FIELDS[name]
@@ -278,7 +291,7 @@ def read_snapshot(path):
                     fields[name] = values.astype(np.int64)
                     continue
                 values = values.astype(float)
-                factor = _to_code_factor(file_units, exps)
+                factor = _to_code_factor(file_units, exps[:3])   # kelvin in both
                 stored_physical = int(_attr(ds.attrs, "Value stored as physical", 0)) == 1
                 a_exp = float(_attr(ds.attrs, "a-scale exponent", a_exp_of(gamma)))
                 if stored_physical != physical_here and a_exp:
@@ -286,8 +299,10 @@ def read_snapshot(path):
                 fields[name] = values * factor if factor != 1.0 else values
             particles[ptype] = fields
         time = float(_attr(h, "Time")) * _to_code_factor(file_units, (0, 0, 1))
+        mu = float(_attr(f["HydroScheme"].attrs, "Mean molecular weight", DEFAULT_MU)) if "HydroScheme" in f \
+            else DEFAULT_MU
         return Snapshot(box=box, scale_factor=a, time=time, cosmology=_cosmology_from_swift(f), gamma=gamma,
-                        particles=particles, kernel=kernel, run_name=str(_attr(h, "RunName", "SPH-DI")))
+                        particles=particles, kernel=kernel, run_name=str(_attr(h, "RunName", "SPH-DI")), mu=mu)
 
 
 def read_gadget(path, length_unit=None, mass_unit="1e10 Msun", velocity_unit="km/s", h_scaled=True,

@@ -44,7 +44,8 @@ const char *const CHARGE_FIXES[] = {"^qeq", "^efield", "^qtpie", "^acks2"};
 
 PairGravLong::PairGravLong(LAMMPS *lmp) :
     PairGravCut(lmp), split(Split::EWALD), cut_coul(0.0), g_ewald(0.0),
-    msm_dgamma0(0.0), assigned_factor(0.0), kspace_scale(nullptr)
+    msm_dgamma0(0.0), assigned_factor(0.0), kspace_scale(nullptr), compute_seconds(0.0),
+    compute_calls(0)
 {
   style_name = "grav/long";
   per_pair_cutoff = 0;
@@ -252,6 +253,7 @@ void PairGravLong::pair_kernels(double r, double h, double &s, double &k) const
 
 void PairGravLong::compute(int eflag, int vflag)
 {
+  const double start = MPI_Wtime();
   ev_init(eflag, vflag);
   if (kspace_scale && *kspace_scale != -1.0)
     error->all(FLERR,
@@ -263,6 +265,23 @@ void PairGravLong::compute(int eflag, int vflag)
     PairGravLong::pair_kernels(r, h, s, k);
   });
   if (vflag_fdotr) virial_fdotr_compute();
+  compute_seconds += MPI_Wtime() - start;
+  compute_calls++;
+}
+
+/* the end-of-run line of the short-range force's wall time (the slowest rank),
+   so that it can be told apart from the other sub-styles of pair hybrid */
+void PairGravLong::finish()
+{
+  double slowest;
+  MPI_Allreduce(&compute_seconds, &slowest, 1, MPI_DOUBLE, MPI_MAX, world);
+  if (comm->me == 0 && compute_calls > 0)
+    utils::logmesg(lmp,
+                   "Pair grav/long: {:.6g} s in {} short-range force evaluations of this run "
+                   "(slowest rank)\n",
+                   slowest, compute_calls);
+  compute_seconds = 0.0;
+  compute_calls = 0;
 }
 
 /* "cut_coul" is what every Coulomb kspace solver asks for first in its init():

@@ -33,6 +33,7 @@ class PairGravLong : public PairGravCut {
   double init_one(int, int) override;
   void *extract(const char *, int &) override;
   void read_restart_settings(FILE *) override;
+  void finish() override;
 
  private:
   enum class Split { EWALD, MSM };
@@ -42,6 +43,10 @@ class PairGravLong : public PairGravCut {
   double msm_dgamma0;      // lim_{rho->0} gamma'(rho)/rho of the MSM smoothing
   double assigned_factor;  // sqrt(G/qqrd2e) of the charges this style last set (0: none)
   double *kspace_scale;    // the kspace style's prefactor, held at -1
+  // wall time of the short-range force in this run: LAMMPS' timer puts the
+  // sub-styles of pair hybrid into one "Pair" line
+  double compute_seconds;
+  bigint compute_calls;
 
   double charge_factor() const;
   void prepare_kspace();

@@ -1,0 +1,109 @@
+"""The small Lambda-CDM box with gas and dark matter (sphdi.lcdm).
+
+One run: 2 x 16^3 particles (gas + dark matter on offset grids, 2LPT at z = 49, the
+package's Planck-like flat Lambda-CDM, box 50 Mpc/h), DISPH with viscosity, PPPM
+gravity, fix disph/cosmo to z = 0 without intervention (about 45 s of CPU; the
+2 x 32^3 box of doc/cosmology.md takes about 25 minutes on one core, too long for
+the suite, and is the validation-size run with 64^3).
+
+Physics asserted: the Layzer-Irvine cosmic energy equation holds to 1 % of the
+final |W| over the whole run (its residual is 0.6 % here; without the lattice
+term drop, i.e. with a wrong a-factor on W, it is off by the whole energy, see
+test_layzer_irvine_sees_a_wrong_a_factor); the dark-matter density variance grows
+as the linear growth factor squared while the box is linear, then faster;
+the gas follows the dark matter; the gas that has fallen into halos is hotter
+than the gas of the voids by orders of magnitude; the snapshots open in
+swiftsimio and yt with the dump's values in their units.
+"""
+import numpy as np
+import pytest
+
+from sphdi import analysis, lammps_data, lcdm, snapshots, units
+from sphdi.cosmology import Cosmology
+
+N = 16
+OUTPUTS = (3.0, 1.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def box(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lcdm")
+    return out, lcdm.run(str(out), n=N, formulation="disph", outputs=OUTPUTS)
+
+
+def test_layzer_irvine_energy_equation_holds_to_one_percent_of_w(box):
+    _, result = box
+    li = result["layzer_irvine"]
+    # the run reached z = 0 by itself and clustered: W is negative and dominates
+    assert li["a"][-1] == pytest.approx(1.0, rel=1e-12)
+    assert li["W"][-1] < -1.5 * li["K"][0]
+    assert li["max_violation"] < 0.01
+    # the H term is not small (0.4 |W| here): without it the check would fail by far
+    assert abs(li["integral"][-1]) > 0.25 * abs(li["W"][-1])
+
+
+def test_layzer_irvine_sees_a_wrong_a_factor(box):
+    """The same energies with W = W_c (no 1/a) or U without a^(-3(gamma-1)) violate
+    the equation by more than 10 % of |W|: the check measures the a-factors."""
+    out, result = box
+    e = lcdm.read_energies(str(out / lcdm.ENERGY_FILE))
+    w_c = e["W_pair"] + e["W_kspace"]
+    wrong_w = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c * e["a"], 5.0 / 3.0)
+    assert wrong_w["max_violation"] > 0.1
+    right = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c, 5.0 / 3.0)
+    assert right["max_violation"] == pytest.approx(result["layzer_irvine"]["max_violation"], rel=1e-12)
+
+
+def test_dark_matter_clusters_at_the_linear_rate_then_faster_and_the_gas_follows(box):
+    _, result = box
+    c = Cosmology()
+    cl = result["clustering"]
+    d = {z: float(c.growth_factor(1.0 / (1.0 + z))) for z in (49.0, 3.0)}
+    linear = cl["3"]["dm_variance"] / cl["49"]["dm_variance"]
+    # at z = 3 the 16^3 grid (4.6 Mpc cells) is still nearly linear: variance ~ D^2
+    assert linear == pytest.approx((d[3.0] / d[49.0]) ** 2, rel=0.1)
+    variances = [cl[f"{z:g}"]["dm_variance"] for z in (49.0,) + OUTPUTS]
+    assert np.all(np.diff(variances) > 0)
+    assert cl["0"]["dm_variance"] > 1.0     # nonlinear by z = 0
+    for z in OUTPUTS:
+        assert cl[f"{z:g}"]["gas_variance"] == pytest.approx(cl[f"{z:g}"]["dm_variance"], rel=0.15)
+
+
+def test_gas_in_halos_is_hotter_than_in_voids(box):
+    _, result = box
+    cl = result["clustering"]["0"]
+    assert cl["dense_over_thin_temperature"] > 50     # 190 measured (mean temperatures)
+    # the voids kept cooling adiabatically from 45 K at z = 49: below 1 K at z = 0
+    assert cl["median_temperature"] < 1.0
+
+
+def test_snapshots_open_in_swiftsimio_and_yt_with_their_units(box):
+    out, result = box
+    path = result["snapshots"][-1]
+    frame = lammps_data.read_dump(str(out / "dump.z0"))[-1]
+    order = np.argsort(frame["id"])
+    gas = order[frame["type"][order] == 1]
+    sw = pytest.importorskip("swiftsimio")
+    data = sw.load(path)
+    assert data.metadata.z == pytest.approx(0.0, abs=1e-14)
+    ids = data.gas.particle_ids.to_value("").astype(int)
+    sel = np.searchsorted(frame["id"][gas], ids)
+    x = np.column_stack([frame[k][gas][sel] for k in ("x", "y", "z")])
+    box_size = result["box"]
+    assert np.allclose(data.metadata.boxsize.to_value("Mpc"), box_size, rtol=1e-12)
+    assert np.allclose(data.gas.coordinates.to_value("Mpc"), np.mod(x, box_size), rtol=1e-12, atol=1e-12)
+    v = np.column_stack([frame[k][gas][sel] for k in ("vx", "vy", "vz")])
+    assert np.allclose(data.gas.velocities.to_value("km/s"), v, rtol=1e-5)
+    u = frame["u"][gas][sel]
+    assert np.allclose(data.gas.internal_energies.to_physical().to_value("km**2/s**2"), u, rtol=1e-5)
+    t = units.temperature_from_internal_energy(u, snapshots.DEFAULT_MU, 5.0 / 3.0)
+    assert np.allclose(data.gas.temperatures.to_value("K"), t, rtol=1e-10)
+    pytest.importorskip("yt")
+    ds = snapshots.load_with_yt(path)
+    assert ds.current_redshift == pytest.approx(0.0, abs=1e-12)
+    ad = ds.all_data()
+    total = ad["all", "Mass"].sum().to_value("g")
+    masses = result["masses"]
+    assert total == pytest.approx(sum(masses[str(t)] * np.sum(frame["type"] == t) for t in (1, 2))
+                                  * units.UNIT_MASS_CGS, rel=1e-12)
+    assert np.allclose(np.sort(ad["PartType0", "Temperatures"].to_value("K")), np.sort(t), rtol=1e-10)
