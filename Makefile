@@ -59,6 +59,7 @@ validate: plugin
 	$(PY) -m sphdi linear-growth --n 64 --out out/linear_growth
 	$(PY) -m sphdi pancake --n 64 128 256 --out out/pancake --figure doc/figures/cosmology/pancake.png
 	$(PY) -m sphdi pancake --n 64 128 256 --formulation disph --exponent 0.1 --out out/pancake_k0.1
+	$(PY) -m sphdi lcdm --n 64 --out out/lcdm64 --figures out/lcdm64/figures
 
 bench: plugin
 	$(PY) bench/run.py --out out/bench --publish doc/performance.md

@@ -126,6 +126,7 @@ unfix cosmo
 
 
 _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps")
+_CPU = re.compile(r"^([0-9.]+)% CPU use with")
 _SECTION = re.compile(r"^(Pair|Kspace|Neigh|Comm|Output|Modify|Other)\s+\|(.*)$")
 _GRAV = re.compile(r"^Pair grav/long: ([0-9.eE+-]+) s in (\d+) short-range")
 _H = re.compile(r"^LCDM z \S+ step \d+ a \S+ h_list (\S+) h_solve (\S+)")
@@ -133,29 +134,40 @@ _H = re.compile(r"^LCDM z \S+ step \d+ a \S+ h_list (\S+) h_solve (\S+)")
 
 def timing(log_text, n_particles):
     """The wall time of the runs of a log, summed, and its split per step and per
-    particle-step (microseconds): hydro = pair disph (LAMMPS' Pair section minus
-    grav/long's own time) + fix disph/h (its list and solve seconds), short-range
-    gravity = grav/long, PPPM = Kspace, rest = the loop time minus those three."""
-    total = dict(loop=0.0, steps=0, Pair=0.0, Kspace=0.0, Neigh=0.0, Comm=0.0, Output=0.0, Modify=0.0,
-                 grav=0.0, h=0.0)
+    particle-step: hydro = pair disph (LAMMPS' Pair section minus grav/long's own
+    time) + fix disph/h (its list and solve seconds), short-range gravity =
+    grav/long, PPPM = Kspace, rest = the loop time minus those three.  The parts
+    are given in wall time and in CPU time: each run's wall times times its "% CPU
+    use" (on a machine shared with other jobs the wall time of a section is
+    mostly waiting; the CPU share is taken as the same for every section of a run)."""
+    runs, current = [], None
     for line in log_text.splitlines():
         if m := _LOOP.match(line):
-            total["loop"] += float(m.group(1))
-            total["steps"] += int(m.group(3))
+            current = dict(loop=float(m.group(1)), steps=int(m.group(3)), cpu=1.0, Pair=0.0, Kspace=0.0,
+                           grav=0.0, h=0.0)
+            runs.append(current)
+        elif current is None:
+            continue
+        elif m := _CPU.match(line):
+            current["cpu"] = float(m.group(1)) / 100.0
         elif m := _SECTION.match(line):
-            if m.group(1) != "Other":
-                total[m.group(1)] += float(m.group(2).split("|")[1])   # the average over ranks
+            if m.group(1) in ("Pair", "Kspace"):
+                current[m.group(1)] = float(m.group(2).split("|")[1])   # the average over ranks
         elif m := _GRAV.match(line):
-            total["grav"] += float(m.group(1))
+            current["grav"] = float(m.group(1))
         elif m := _H.match(line):
-            total["h"] += float(m.group(1)) + float(m.group(2))
-    parts = {"hydro": total["Pair"] - total["grav"] + total["h"], "gravity_short": total["grav"],
-             "pppm": total["Kspace"]}
-    parts["rest"] = total["loop"] - sum(parts.values())
-    steps = max(total["steps"], 1)
-    return dict(loop_seconds=total["loop"], steps=total["steps"],
-                per_step_ms={k: 1e3 * v / steps for k, v in parts.items()},
-                per_particle_step_us={k: 1e6 * v / (steps * n_particles) for k, v in parts.items()})
+            current["h"] = float(m.group(1)) + float(m.group(2))
+    steps = max(sum(r["steps"] for r in runs), 1)
+    result = dict(steps=steps, loop_seconds=sum(r["loop"] for r in runs),
+                  cpu_seconds=sum(r["loop"] * r["cpu"] for r in runs))
+    for kind, weight in (("wall", lambda r: 1.0), ("cpu", lambda r: r["cpu"])):
+        parts = {"hydro": sum(weight(r) * (r["Pair"] - r["grav"] + r["h"]) for r in runs),
+                 "gravity_short": sum(weight(r) * r["grav"] for r in runs),
+                 "pppm": sum(weight(r) * r["Kspace"] for r in runs)}
+        parts["rest"] = sum(weight(r) * r["loop"] for r in runs) - sum(parts.values())
+        result[f"{kind}_per_step_ms"] = {k: 1e3 * v / steps for k, v in parts.items()}
+        result[f"{kind}_per_particle_step_us"] = {k: 1e6 * v / (steps * n_particles) for k, v in parts.items()}
+    return result
 
 
 def read_energies(path):
@@ -221,8 +233,11 @@ def summary(result):
     for z, c in result["clustering"].items():
         lines.append(f"z = {z}: DM density variance {c['dm_variance']:.4g}, gas {c['gas_variance']:.4g}, "
                      f"median T {c['median_temperature']:.4g} K, T-rho slope {c['temperature_density_slope']:.3f}")
-    lines.append("per step (ms): " + ", ".join(f"{k} {v:.1f}" for k, v in t["per_step_ms"].items()))
-    lines.append("per particle and step (us): " + ", ".join(f"{k} {v:.2f}" for k, v in t["per_particle_step_us"].items()))
+    for kind in ("wall", "cpu"):
+        lines.append(f"{kind} time per step (ms): "
+                     + ", ".join(f"{k} {v:.1f}" for k, v in t[f"{kind}_per_step_ms"].items())
+                     + "; per particle and step (us): "
+                     + ", ".join(f"{k} {v:.2f}" for k, v in t[f"{kind}_per_particle_step_us"].items()))
     return "\n".join(lines)
 
 

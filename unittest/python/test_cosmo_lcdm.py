@@ -18,7 +18,7 @@ swiftsimio and yt with the dump's values in their units.
 import numpy as np
 import pytest
 
-from sphdi import analysis, lammps_data, lcdm, snapshots, units
+from sphdi import analysis, cosmo_scenes, lammps_data, lcdm, snapshots, units
 from sphdi.cosmology import Cosmology
 
 N = 16
@@ -107,3 +107,44 @@ def test_snapshots_open_in_swiftsimio_and_yt_with_their_units(box):
     assert total == pytest.approx(sum(masses[str(t)] * np.sum(frame["type"] == t) for t in (1, 2))
                                   * units.UNIT_MASS_CGS, rel=1e-12)
     assert np.allclose(np.sort(ad["PartType0", "Temperatures"].to_value("K")), np.sort(t), rtol=1e-10)
+
+
+def _restart_scripts(out):
+    """(uninterrupted, first half + write_restart, read_restart + second half) of a
+    2 x 8^3 box from z = 49 to z = 9: the same lcdm input, its run split at step 30."""
+    scene, _ = cosmo_scenes.write_cosmo_ics(str(out / "ics"), 50.0, 8, 49.0, Cosmology(), seed=3)
+    full = lcdm.input_script(scene, "disph", (9.0,), lcdm.Options())
+    head, tail = full.split("run 1000000\n")
+    setup, fixes = head.split("fix h gas disph/h")
+    fixes = "fix h gas disph/h" + fixes
+    dump = "write_dump all custom final.dump id x y z vx vy vz c_esph modify sort id format float %.17g\n"
+    reference = head + "run 30\nrun 1000000\n" + dump
+    first = head + "run 30\nwrite_restart mid.restart\n"
+    lines = setup.splitlines()
+    reread = "\n".join(["units lj", "atom_style hybrid sph charge", "atom_modify map array",
+                        "read_restart mid.restart"] + [ln for ln in lines if ln.split()[:1] in
+                                                       (["group"], ["pair_style"], ["pair_coeff"], ["pair_modify"],
+                                                        ["kspace_style"], ["kspace_modify"], ["neighbor"],
+                                                        ["neigh_modify"])])
+    second = reread + "\n" + fixes + "run 1000000\n" + dump
+    return reference, first, second
+
+
+def test_restart_of_the_gas_and_dark_matter_box_continues_to_round_off(tmp_path):
+    """write_restart mid-run, read_restart in a new process, continue: the same
+    positions, velocities and energies at z = 9 as the run split at the same step
+    in one process (run 30 + run 1000000, so both take the setup of a new run at
+    step 30); measured: bit for bit, 81 steps, fix disph/h's saved h and
+    fix disph/cosmo's scale factor carried by the restart file."""
+    from sphdi.run import execute
+
+    reference, first, second = _restart_scripts(tmp_path)
+    for name, text, where in (("in.ref", reference, "ref"), ("in.first", first, "re"), ("in.second", second, "re")):
+        (tmp_path / where).mkdir(exist_ok=True)
+        (tmp_path / where / name).write_text(text.replace("read_data ics.data", "read_data ../ics.data"))
+        execute(name, str(tmp_path / where))
+    ref = lammps_data.read_dump(str(tmp_path / "ref" / "final.dump"))[-1]
+    new = lammps_data.read_dump(str(tmp_path / "re" / "final.dump"))[-1]
+    for key in ("x", "y", "z", "vx", "vy", "vz", "c_esph"):
+        scale = np.max(np.abs(ref[key]))
+        assert np.max(np.abs(new[key] - ref[key])) <= 1e-12 * scale, key
