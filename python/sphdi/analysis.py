@@ -623,7 +623,7 @@ def pancake_shock(x, temperature, entropy, temperature_cold, entropy_initial, ce
             "central_temperature": t_centre}
 
 
-def layzer_irvine(a, kinetic, comoving_thermal, comoving_potential, gamma):
+def layzer_irvine(a, kinetic, comoving_thermal, comoving_potential, gamma, pair_virial=None):
     """The cosmic energy (Layzer-Irvine) equation of a comoving run, from the energies
     after each step: a the scale factor, ``kinetic`` K = sum m v^2 / 2 with the
     peculiar velocities, ``comoving_thermal`` sum m u_c (esph of fix disph/cosmo,
@@ -631,30 +631,43 @@ def layzer_irvine(a, kinetic, comoving_thermal, comoving_potential, gamma):
     that grav/long + PPPM report from the comoving positions.  With U =
     a^(-3(gamma-1)) sum m u_c and the peculiar potential energy W = (W_c - W_c,i) / a,
 
-        d(K + U + W)/dt + H (2K + W + 3(gamma-1) U) = 0
+        d(K + U + W)/dt + H (2K + W + 3(gamma-1) U + V_visc) = 0
 
     (doc/cosmology.md).  A constant added to W_c drops out of the equation (its
     C/a obeys d(C/a)/dt = -H C/a); W is measured from the initial W_c,i, the
     energy of the particle lattice (positive: a lattice is anti-clustered against
     the uniform background), which would otherwise dominate W at early times.
-    The H term is integrated over ln a, H dt = d ln a, with the trapezoid rule
-    over the steps (smooth in ln a).  Returns the arrays K, U, W, the integral, the
-    residual Delta(K + U + W) + integral, W_lattice = W_c,i, and ``violation``
-    |residual| / |W| at the end, ``max_violation`` the largest |residual| over the
-    run divided by the final |W|."""
+    V_visc >= 0 is the virial of the viscous forces (the viscosity acts on the
+    physical velocity, Hubble flow included): from ``pair_virial``, sum x.f of pair
+    disph as LAMMPS tallies it (comoving, each part scaled by fix disph/cosmo's
+    factor), minus its pressure part, which for the SPH pressure forces is
+    3(gamma-1) sum m u_c times the pressure factor a^(1-3(gamma-1)), divided by the
+    viscous factor a.  Without ``pair_virial`` V_visc is left out.  The H term is
+    integrated over ln a, H dt = d ln a, with the trapezoid rule over the steps.
+    Returns the arrays K, U, W, V_visc, the integral, the residual Delta(K + U + W)
+    + integral, W_lattice = W_c,i, ``violation`` |residual| / |W| at the end,
+    ``max_violation`` the largest |residual| over the run divided by the final |W|,
+    and ``violation_without_viscosity`` the final one without V_visc."""
     a = np.asarray(a, float)
     eps = 3.0 * (gamma - 1.0)
     K = np.asarray(kinetic, float)
-    U = np.asarray(comoving_thermal, float) * a ** -eps
+    E_c = np.asarray(comoving_thermal, float)
+    U = E_c * a ** -eps
     W_c = np.asarray(comoving_potential, float)
     W = (W_c - W_c[0]) / a
-    source = 2.0 * K + W + eps * U
-    integral = np.concatenate([[0.0], np.cumsum(0.5 * (source[1:] + source[:-1]) * np.diff(np.log(a)))])
+    V_visc = np.zeros_like(a) if pair_virial is None else (np.asarray(pair_virial, float) - eps * E_c * a ** (1.0 - eps)) / a
+
+    def integral_of(source):
+        return np.concatenate([[0.0], np.cumsum(0.5 * (source[1:] + source[:-1]) * np.diff(np.log(a)))])
+
     energy = K + U + W
+    integral = integral_of(2.0 * K + W + eps * U + V_visc)
     residual = energy - energy[0] + integral
-    return dict(a=a, K=K, U=U, W=W, integral=integral, residual=residual, W_lattice=float(W_c[0]),
+    without = energy - energy[0] + integral_of(2.0 * K + W + eps * U)
+    return dict(a=a, K=K, U=U, W=W, V_visc=V_visc, integral=integral, residual=residual, W_lattice=float(W_c[0]),
                 violation=float(abs(residual[-1]) / abs(W[-1])),
-                max_violation=float(np.max(np.abs(residual)) / abs(W[-1])))
+                max_violation=float(np.max(np.abs(residual)) / abs(W[-1])),
+                violation_without_viscosity=float(abs(without[-1]) / abs(W[-1])))
 
 
 def clustering(snap, n_grid, overdensity=10.0):

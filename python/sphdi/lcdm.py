@@ -39,7 +39,7 @@ DEFAULT_Z_BEGIN = 49.0
 DEFAULT_OUTPUTS = (3.0, 1.0, 0.0)
 FORMULATIONS = ("disph", "ssph")
 ENERGY_FILE = "li.txt"
-ENERGY_COLUMNS = ("step", "time", "a", "K", "E_gas", "W_pair", "W_kspace")
+ENERGY_COLUMNS = ("step", "time", "a", "K", "E_gas", "W_pair", "W_kspace", "P_disph", "volume")
 
 
 @dataclasses.dataclass
@@ -70,7 +70,7 @@ def input_script(scene, formulation, outputs, options, data_file="ics.data"):
     ``data_file``) from its redshift through every redshift of ``outputs``, one fix
     disph/cosmo per interval and a dump ``dump.z<z>`` of every particle at each (u
     physical); every step appends step, time, a, K, sum esph, the pair and kspace
-    gravitational energies to li.txt."""
+    gravitational energies, pair disph's pressure and the volume to li.txt."""
     if formulation not in FORMULATIONS:
         raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
     meta, c = scene.meta, scene.meta["cosmology"]
@@ -100,6 +100,8 @@ fix h gas disph/h {options.neighbors}
 compute st gas disph/atom h rho u
 compute esph all property/atom esph
 compute egas all reduce sum c_esph
+# pair disph's virial (its pressure with temp NULL): the viscous part enters the energy equation
+compute pdisph all pressure NULL pair/hybrid disph
 thermo_style custom step time dt ke evdwl ecoul elong
 thermo_modify norm no
 thermo 100
@@ -112,7 +114,7 @@ fix cosmo all disph/cosmo H0 {_num(c.H0)} omega_m {_num(c.Omega_m)} omega_lambda
     begin z {_num(begin)} end z {_num(z)} dlna {_num(options.dlna)} cfl {_num(options.cfl)} accel {_num(options.accel)}
 # the energies of the cosmic energy equation after every step (sphdi.analysis.layzer_irvine),
 # defined after fix cosmo, whose end of step moves a to the end of the step
-fix li all print 1 "$(step) $(time:%.17g) $(f_cosmo:%.17g) $(ke:%.17g) $(c_egas:%.17g) $(ecoul:%.17g) $(elong:%.17g)" append {ENERGY_FILE} screen no
+fix li all print 1 "$(step) $(time:%.17g) $(f_cosmo:%.17g) $(ke:%.17g) $(c_egas:%.17g) $(ecoul:%.17g) $(elong:%.17g) $(c_pdisph:%.17g) $(vol:%.17g)" append {ENERGY_FILE} screen no
 run 1000000
 variable uphys atom c_st[3]*{_num(1.0 + z)}^{_num(eps)}
 write_dump all custom dump.z{z:g} id type x y z vx vy vz c_st[1] c_st[2] v_uphys modify format float %.17g &
@@ -199,11 +201,14 @@ def run(out, n=32, formulation="disph", box=None, z_begin=DEFAULT_Z_BEGIN, outpu
         log_text = fh.read()
     energies = read_energies(energy_path)
     li = analysis.layzer_irvine(energies["a"], energies["K"], energies["E_gas"],
-                                energies["W_pair"] + energies["W_kspace"], scene.gamma)
+                                energies["W_pair"] + energies["W_kspace"], scene.gamma,
+                                pair_virial=3.0 * energies["P_disph"] * energies["volume"])
     masses = {t: float(scene.mass[scene.type == t][0]) for t in scene.meta["types"].values()}
-    paths, clustering = [], {}
+    # the clustering on a mesh of 2 mean spacings: the modes near the particle Nyquist
+    # frequency grow slower than linear theory (doc/cosmology.md, linear growth)
+    paths, clustering, mesh = [], {}, n // 2
     initial = snapshots.snapshot_from_scene(scene, scene.meta["scale_factor"], cosmology)
-    clustering[z_begin] = analysis.clustering(initial, n)
+    clustering[z_begin] = analysis.clustering(initial, mesh)
     for z in outputs:
         frame = lammps_data.read_dump(os.path.join(out, f"dump.z{z:g}"))[-1]
         snap = snapshots.snapshot_from_dump(frame, masses, cosmology, scale_factor=1.0 / (1.0 + z),
@@ -212,7 +217,7 @@ def run(out, n=32, formulation="disph", box=None, z_begin=DEFAULT_Z_BEGIN, outpu
         path = os.path.join(out, f"lcdm_{formulation}_n{n}_z{z:g}.hdf5")
         snapshots.write_snapshot(path, snap)
         paths.append(path)
-        clustering[z] = analysis.clustering(snap, n)
+        clustering[z] = analysis.clustering(snap, mesh)
     result = dict(n=n, box=box, formulation=formulation, z_begin=z_begin, outputs=list(outputs), masses=masses,
                   options=dataclasses.asdict(options), wall=wall, snapshots=paths,
                   layzer_irvine={k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in li.items()},
@@ -227,8 +232,9 @@ def summary(result):
     li, t = result["layzer_irvine"], result["timing"]
     lines = [f"{result['formulation']} 2 x {result['n']}^3, box {result['box']:.4g} Mpc, {t['steps']} steps, "
              f"wall {result['wall']:.1f} s",
-             f"Layzer-Irvine: |Delta(K+U+W) + int H(2K+W+3(gamma-1)U) dt| / |W| = {li['violation']:.3e} "
-             f"(largest over the run {li['max_violation']:.3e}); K {li['K'][-1]:.4g}, U {li['U'][-1]:.4g}, "
+             f"Layzer-Irvine: |Delta(K+U+W) + int H(2K+W+3(gamma-1)U+V_visc) dt| / |W| = {li['violation']:.3e} "
+             f"(largest over the run {li['max_violation']:.3e}; without the viscous term "
+             f"{li['violation_without_viscosity']:.3e}); K {li['K'][-1]:.4g}, U {li['U'][-1]:.4g}, "
              f"W {li['W'][-1]:.4g} at the end"]
     for z, c in result["clustering"].items():
         lines.append(f"z = {z}: DM density variance {c['dm_variance']:.4g}, gas {c['gas_variance']:.4g}, "

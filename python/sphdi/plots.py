@@ -325,23 +325,30 @@ def temperature_density(snapshot_paths, path, title=""):
     return _save(fig, path)
 
 
-def projected_density(snapshot_path, path, title="", bins=128):
+def projected_density(snapshot_path, path, title="", bins=None, smoothing=1.5):
     """Projected (along z) mass density maps of the gas and of the dark matter of a
-    SWIFT-layout snapshot, log10 of the surface density over its mean, a mass
-    histogram of the particles on a bins^2 grid."""
+    SWIFT-layout snapshot: log10 of the surface density over its mean, the particle
+    masses binned on a bins^2 grid (default 4 per mean spacing of a species) and
+    smoothed by a periodic Gaussian of ``smoothing`` pixels (the same for both
+    species, against the shot noise of a few particles per pixel)."""
     from . import snapshots
 
     snap = snapshots.read_snapshot(snapshot_path)
     box = snap.box
+    n_side = round(len(snap.particles[snapshots.DARK_MATTER]["Masses"]) ** (1.0 / 3.0))
+    bins = bins or 4 * n_side
+    k = np.fft.fftfreq(bins)
+    kernel = np.exp(-2.0 * (np.pi * smoothing) ** 2 * (k[:, None] ** 2 + k[None, :] ** 2))
     fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.8))
     for ax, (ptype, name) in zip(axes, ((snapshots.GAS, "gas"), (snapshots.DARK_MATTER, "dark matter"))):
         p = snap.particles[ptype]
-        sigma, xe, ye = np.histogram2d(p["Coordinates"][:, 0], p["Coordinates"][:, 1], bins=bins,
-                                       range=((0, box[0]), (0, box[1])), weights=p["Masses"])
+        sigma, _, _ = np.histogram2d(p["Coordinates"][:, 0], p["Coordinates"][:, 1], bins=bins,
+                                     range=((0, box[0]), (0, box[1])), weights=p["Masses"])
+        sigma = np.fft.ifft2(np.fft.fft2(sigma) * kernel).real
         sigma = sigma / sigma.mean()
         image = ax.imshow(np.log10(np.maximum(sigma, 1e-2)).T, origin="lower", extent=(0, box[0], 0, box[1]),
-                          cmap="magma", vmin=-1.0, vmax=2.0)
-        ax.set_title(name)
+                          cmap="magma", vmin=-1.0, vmax=1.5)
+        ax.set_title(f"{name} ({len(p['Masses'])} particles)")
         ax.set_xlabel("x (comoving Mpc)")
     axes[0].set_ylabel("y (comoving Mpc)")
     fig.colorbar(image, ax=axes, label="log10 Sigma / <Sigma>", shrink=0.85)

@@ -2,18 +2,20 @@
 
 One run: 2 x 16^3 particles (gas + dark matter on offset grids, 2LPT at z = 49, the
 package's Planck-like flat Lambda-CDM, box 50 Mpc/h), DISPH with viscosity, PPPM
-gravity, fix disph/cosmo to z = 0 without intervention (about 45 s of CPU; the
-2 x 32^3 box of doc/cosmology.md takes about 25 minutes on one core, too long for
-the suite, and is the validation-size run with 64^3).
+gravity, fix disph/cosmo to z = 0 without intervention: 275 steps, 22 s of CPU
+(2.5 minutes of wall time on a loaded 2-core machine).  The 2 x 32^3 box of
+doc/cosmology.md needs 280 s of CPU (about 5 minutes on a free core, 37 minutes of
+wall time here), too long for the suite; `make validate` runs 2 x 64^3.
 
-Physics asserted: the Layzer-Irvine cosmic energy equation holds to 1 % of the
-final |W| over the whole run (its residual is 0.6 % here; without the lattice
-term drop, i.e. with a wrong a-factor on W, it is off by the whole energy, see
-test_layzer_irvine_sees_a_wrong_a_factor); the dark-matter density variance grows
-as the linear growth factor squared while the box is linear, then faster;
-the gas follows the dark matter; the gas that has fallen into halos is hotter
-than the gas of the voids by orders of magnitude; the snapshots open in
-swiftsimio and yt with the dump's values in their units.
+Physics asserted: the Layzer-Irvine cosmic energy equation, with the viscous term
+of the Hubble flow, holds to 1 % of the final |W| over the whole run (0.054 %
+measured; 0.68 % without the viscous term, which the test also requires to be
+several times larger); with a wrong a-factor on W it fails by more than 10 %; the
+dark-matter density variance grows as the linear growth factor squared while the
+16^3 grid is linear (to z = 3), then faster; the gas follows the dark matter; the
+gas in halos is hotter than that of the voids by orders of magnitude; the snapshots
+open in swiftsimio and yt with the dump's values in their units (Temperatures in K);
+a restart mid-run continues the gas + dark-matter box bit for bit.
 """
 import numpy as np
 import pytest
@@ -40,17 +42,22 @@ def test_layzer_irvine_energy_equation_holds_to_one_percent_of_w(box):
     assert li["max_violation"] < 0.01
     # the H term is not small (0.4 |W| here): without it the check would fail by far
     assert abs(li["integral"][-1]) > 0.25 * abs(li["W"][-1])
+    # the viscous term is what closes the equation once the gas shocks: without it
+    # the residual is several times larger (0.68 % against 0.054 % measured)
+    assert li["violation_without_viscosity"] > 3 * li["violation"]
+    assert min(li["V_visc"]) > -1e-3 * abs(li["W"][-1])     # a virial of repulsive forces
 
 
 def test_layzer_irvine_sees_a_wrong_a_factor(box):
-    """The same energies with W = W_c (no 1/a) or U without a^(-3(gamma-1)) violate
-    the equation by more than 10 % of |W|: the check measures the a-factors."""
+    """The same energies with W = W_c (no 1/a) violate the equation by more than
+    10 % of |W|: the check measures the a-factors."""
     out, result = box
     e = lcdm.read_energies(str(out / lcdm.ENERGY_FILE))
     w_c = e["W_pair"] + e["W_kspace"]
-    wrong_w = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c * e["a"], 5.0 / 3.0)
+    virial = 3.0 * e["P_disph"] * e["volume"]
+    wrong_w = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c * e["a"], 5.0 / 3.0, pair_virial=virial)
     assert wrong_w["max_violation"] > 0.1
-    right = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c, 5.0 / 3.0)
+    right = analysis.layzer_irvine(e["a"], e["K"], e["E_gas"], w_c, 5.0 / 3.0, pair_virial=virial)
     assert right["max_violation"] == pytest.approx(result["layzer_irvine"]["max_violation"], rel=1e-12)
 
 
@@ -60,7 +67,8 @@ def test_dark_matter_clusters_at_the_linear_rate_then_faster_and_the_gas_follows
     cl = result["clustering"]
     d = {z: float(c.growth_factor(1.0 / (1.0 + z))) for z in (49.0, 3.0)}
     linear = cl["3"]["dm_variance"] / cl["49"]["dm_variance"]
-    # at z = 3 the 16^3 grid (4.6 Mpc cells) is still nearly linear: variance ~ D^2
+    # at z = 3 the variance on the 8^3 mesh (9.2 Mpc cells) is still nearly linear:
+    # it grows as D^2 (measured 4.6 % faster, the onset of nonlinear growth)
     assert linear == pytest.approx((d[3.0] / d[49.0]) ** 2, rel=0.1)
     variances = [cl[f"{z:g}"]["dm_variance"] for z in (49.0,) + OUTPUTS]
     assert np.all(np.diff(variances) > 0)
@@ -104,7 +112,7 @@ def test_snapshots_open_in_swiftsimio_and_yt_with_their_units(box):
     ad = ds.all_data()
     total = ad["all", "Mass"].sum().to_value("g")
     masses = result["masses"]
-    assert total == pytest.approx(sum(masses[str(t)] * np.sum(frame["type"] == t) for t in (1, 2))
+    assert total == pytest.approx(sum(masses[k] * np.sum(frame["type"] == k) for k in (1, 2))
                                   * units.UNIT_MASS_CGS, rel=1e-12)
     assert np.allclose(np.sort(ad["PartType0", "Temperatures"].to_value("K")), np.sort(t), rtol=1e-10)
 
