@@ -114,7 +114,8 @@ def test_snapshots_open_in_swiftsimio_and_yt_with_their_units(box):
     masses = result["masses"]
     assert total == pytest.approx(sum(masses[k] * np.sum(frame["type"] == k) for k in (1, 2))
                                   * units.UNIT_MASS_CGS, rel=1e-12)
-    assert np.allclose(np.sort(ad["PartType0", "Temperatures"].to_value("K")), np.sort(t), rtol=1e-10)
+    # yt's SWIFT frontend reads the values (it has no unit for this dataset name)
+    assert np.allclose(np.sort(ad["PartType0", "Temperatures"].d), np.sort(t), rtol=1e-10)
 
 
 def _restart_scripts(out):
