@@ -7,12 +7,11 @@ from z = 49 to z = 0 in one LAMMPS input without intervention: DISPH or SSPH
 (``pair_style hybrid/overlay disph ... grav/long``, ``fix disph/h`` on the gas),
 PPPM gravity on all particles, ``fix disph/cosmo`` with its dlna, cfl and accel limits.
 
-The default box, 50 Mpc/h, is the smallest whose fundamental mode stays linear down
-to z = 0 (the linear Delta^2 of k_f = 0.126 h/Mpc is 0.1 there, so the power missing
-beyond the box does not dominate the clustering), while its mean spacing at 32^3,
-1.56 Mpc/h, is well below the nonlinear scale: halos of 1e13-1e14 Msun form with
-tens to hundreds of particles per species (a 25 Mpc/h box would be nonlinear on the
-box scale by z = 0; 100 Mpc/h would form hardly any halo at 32^3).  The softening
+The default box, 50 Mpc/h: its fundamental mode k_f = 0.126 h/Mpc has a linear
+Delta^2 of 0.42 at z = 0, below 1, so the power missing beyond the box does not
+dominate the clustering (1.0 for 25 Mpc/h), while its mean spacing at 32^3, 1.56
+Mpc/h, is well below the nonlinear scale: halos of 1e13-1e14 Msun have 25-250
+particles per species (100 Mpc/h would resolve only the rarest halos at 32^3).  The softening
 is one mean spacing (Newtonian beyond it; Plummer-equivalent 0.36 spacing): with
 much less the two offset grids couple at the grid scale (doc/cosmology.md).
 
