@@ -139,11 +139,12 @@ def _restart_scripts(out):
     return reference, first, second
 
 
-def test_restart_of_the_gas_and_dark_matter_box_continues_to_round_off(tmp_path):
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_restart_of_the_gas_and_dark_matter_box_continues_to_round_off(tmp_path, nprocs):
     """write_restart mid-run, read_restart in a new process, continue: the same
     positions, velocities and energies at z = 9 as the run split at the same step
     in one process (run 30 + run 1000000, so both take the setup of a new run at
-    step 30); measured: bit for bit, 81 steps, fix disph/h's saved h and
+    step 30); measured: bit for bit on 1 and 2 ranks, 81 steps, fix disph/h's saved h and
     fix disph/cosmo's scale factor carried by the restart file."""
     from sphdi.run import execute
 
@@ -151,7 +152,7 @@ def test_restart_of_the_gas_and_dark_matter_box_continues_to_round_off(tmp_path)
     for name, text, where in (("in.ref", reference, "ref"), ("in.first", first, "re"), ("in.second", second, "re")):
         (tmp_path / where).mkdir(exist_ok=True)
         (tmp_path / where / name).write_text(text.replace("read_data ics.data", "read_data ../ics.data"))
-        execute(name, str(tmp_path / where))
+        execute(name, str(tmp_path / where), nprocs=nprocs)
     ref = lammps_data.read_dump(str(tmp_path / "ref" / "final.dump"))[-1]
     new = lammps_data.read_dump(str(tmp_path / "re" / "final.dump"))[-1]
     for key in ("x", "y", "z", "vx", "vy", "vz", "c_esph"):
