@@ -440,3 +440,55 @@ def vacuum_expansion(entries, path):
     axes[0, 0].legend(fontsize=7, markerscale=20)
     fig.suptitle("Gas ball expanding into vacuum (line: vacuum front bound R0 + 2 c0 t/(gamma-1))", fontsize=10)
     _save(fig, path, dpi=100)
+
+
+def temperature_density(snapshot_paths, path, title=""):
+    """The gas temperature-density diagram of SWIFT-layout snapshots (one panel
+    each): log T (K) against log rho / rho_mean of the gas, a 2-D histogram of the
+    particles.  ``snapshot_paths``: {label: path of a snapshot}."""
+    from . import snapshots, units
+
+    fig, axes = plt.subplots(1, len(snapshot_paths), figsize=(4.6 * len(snapshot_paths), 4.0), squeeze=False)
+    for ax, (label, snapshot_path) in zip(axes[0], snapshot_paths.items()):
+        snap = snapshots.read_snapshot(snapshot_path)
+        gas = snap.particles[snapshots.GAS]
+        rho = gas["Densities"] / (gas["Masses"].sum() / np.prod(snap.box))
+        temperature = units.temperature_from_internal_energy(gas["InternalEnergies"], snap.mu, snap.gamma)
+        counts, xe, ye = np.histogram2d(np.log10(rho), np.log10(temperature), bins=80)
+        ax.pcolormesh(xe, ye, np.log10(np.where(counts > 0, counts, np.nan)).T, cmap="viridis", shading="flat")
+        ax.set_xlabel("log10 rho_gas / <rho_gas>")
+        ax.set_title(f"{label} ({len(rho)} gas particles)", fontsize=9)
+    axes[0, 0].set_ylabel(f"log10 T (K), mu = {snap.mu:g}")
+    fig.suptitle(f"Gas temperature-density diagram, {title}")
+    return _save(fig, path)
+
+
+def projected_density(snapshot_path, path, title="", bins=None, smoothing=1.5):
+    """Projected (along z) mass density maps of the gas and of the dark matter of a
+    SWIFT-layout snapshot: log10 of the surface density over its mean, the particle
+    masses binned on a bins^2 grid (default 4 per mean spacing of a species) and
+    smoothed by a periodic Gaussian of ``smoothing`` pixels (the same for both
+    species, against the shot noise of a few particles per pixel)."""
+    from . import snapshots
+
+    snap = snapshots.read_snapshot(snapshot_path)
+    box = snap.box
+    n_side = round(len(snap.particles[snapshots.DARK_MATTER]["Masses"]) ** (1.0 / 3.0))
+    bins = bins or 4 * n_side
+    k = np.fft.fftfreq(bins)
+    kernel = np.exp(-2.0 * (np.pi * smoothing) ** 2 * (k[:, None] ** 2 + k[None, :] ** 2))
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.8))
+    for ax, (ptype, name) in zip(axes, ((snapshots.GAS, "gas"), (snapshots.DARK_MATTER, "dark matter"))):
+        p = snap.particles[ptype]
+        sigma, _, _ = np.histogram2d(p["Coordinates"][:, 0], p["Coordinates"][:, 1], bins=bins,
+                                     range=((0, box[0]), (0, box[1])), weights=p["Masses"])
+        sigma = np.fft.ifft2(np.fft.fft2(sigma) * kernel).real
+        sigma = sigma / sigma.mean()
+        image = ax.imshow(np.log10(np.maximum(sigma, 1e-2)).T, origin="lower", extent=(0, box[0], 0, box[1]),
+                          cmap="magma", vmin=-1.0, vmax=1.5)
+        ax.set_title(f"{name} ({len(p['Masses'])} particles)")
+        ax.set_xlabel("x (comoving Mpc)")
+    axes[0].set_ylabel("y (comoving Mpc)")
+    fig.colorbar(image, ax=axes, label="log10 Sigma / <Sigma>", shrink=0.85)
+    fig.suptitle(f"Projected density, {title}")
+    return _save(fig, path)
