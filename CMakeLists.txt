@@ -34,6 +34,7 @@ add_library(sphdiplugin MODULE
   src/SPH-DI/fix_disph_cosmo.cpp
   src/SPH-DI/sphdi_cosmology.cpp
   src/SPH-DI/compute_disph_atom.cpp
+  src/SPH-DI/sphdi_density.cpp
   src/SPH-DI/sphdi_neighbors.cpp
   src/SPH-DI/sphdi_lattice.cpp
 )

@@ -124,7 +124,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   maxexchange = 4 + SAVED_FLAG;
   comm_forward = 4;
   vector_flag = 1;
-  size_vector = 12;
+  size_vector = VECTOR_LENGTH;
   extvector = 0;
   global_freq = 1;
 
@@ -420,7 +420,7 @@ void FixDISPHH::setup_pre_force(int)
   }
   comm_mode = COMM_VEST;
   comm->forward_comm(this, 4);
-  compute_sums(1);
+  compute_sums();
   if (!lattice_checked) {    // once per fix: particles on a perfect lattice stay on it
     lattice_checked = true;
     auto histogram =
@@ -491,12 +491,12 @@ bool FixDISPHH::state_unchanged() const
 
 void FixDISPHH::pre_force(int)
 {
-  compute_sums(0);
+  compute_sums();
 }
 
 void FixDISPHH::min_pre_force(int)
 {
-  compute_sums(0);
+  compute_sums();
 }
 
 /* the per-atom weights x_j and xt_j of the sums and the sound speeds, for owned
@@ -542,207 +542,90 @@ void FixDISPHH::build_list(int nlocal, int nall)
   list_seconds += MPI_Wtime() - start;
 }
 
-/* Newton-Raphson on N(h) - NNGB with N(h) = V_D (2h)^D yt/xt_i, bracketed, with
-   bisection where Newton leaves the bracket; N(h) is non-decreasing in h.
-   Returns 0 converged, 1 not converged within maxiter, 2 needs h > hcap. */
-int FixDISPHH::solve_h(int i, bigint &iterations, double &h_needed)
-{
-  const Kernel &kern = pair->kernel();
-  const int dim = domain->dimension;
-  const double count_norm =
-      SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) * kern.sigma();
-  const double w0 = kern.w(0.0);
-  double **x = atom->x;
-  const double xti = xt_weight[i];
-
-  // candidates within the list radius of i, which bounds its final support (one
-  // that grows past it has the list rebuilt and i solved again): while 2h stays
-  // inside it, sums over them are those over every candidate, term by term. An
-  // iterate beyond it gathers them again up to the largest support allowed.
-  const double cap_support = Kernel::support * hcap;
-  const int *jlist = support_list.neighbors(i);
-  const int jnum = support_list.count(i);
-  if (static_cast<int>(cand_j.size()) < jnum) {
-    cand_j.resize(jnum);
-    cand_r.resize(jnum);
-    cand_xt.resize(jnum);
+/* the candidates of one particle from the support list: its entries closer than
+   a radius (the list holds every pair within max(R_i, R_j) + skin of the build) */
+class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
+ public:
+  ListCandidates(const SPHDI::SupportNeighborList &list, double **x, const double *xt) :
+      list_(list), x_(x), xt_(xt)
+  {
   }
-  double gathered = 0.0;    // the radius the candidates are gathered within
-  auto gather = [&](double radius) {
+  void select(int i) { i_ = i; }
+  void gather(double radius, SPHDI::Candidates &out) override
+  {
+    const int *jlist = list_.neighbors(i_);
+    const int jnum = list_.count(i_);
+    out.reserve(jnum);
+    const double *xi = x_[i_];
     const double radius_sq = radius * radius;
     int ncand = 0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
-      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      const double dx = xi[0] - x_[j][0], dy = xi[1] - x_[j][1], dz = xi[2] - x_[j][2];
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (rsq >= radius_sq) continue;
-      cand_j[ncand] = j;
-      cand_r[ncand] = std::sqrt(rsq);
-      cand_xt[ncand] = xt_weight[j];
+      out.index[ncand] = j;
+      out.r[ncand] = std::sqrt(rsq);
+      out.xt[ncand] = xt_[j];
       ncand++;
     }
-    ncandidates = ncand;
-    gathered = radius;
-  };
-  gather(std::min(support_list.built_radius(i), cap_support));
-  // (1 - 1e-9): a few ulps of rounding in r and r/h never let a dropped candidate count
-  auto gather_for = [&](double hh) {
-    if (gathered < cap_support && Kernel::support * hh > (1.0 - 1.0e-9) * gathered)
-      gather(cap_support);
-  };
-  const double *cr = cand_r.data();
-  const double *cxt = cand_xt.data();
-  // N(h) and dN/dh over the candidates, instantiated for the kernel
-  auto measure = [&](double hh, double &dmeasure) {
-    const int nc = ncandidates;
-    const double hinv = 1.0 / hh;
-    double sum = xti * w0, dsum = 0.0;
-    SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
-      using Shape = SPHDI::Shape<decltype(kernel_type)::value>;
-      for (int k = 0; k < nc; k++) {
-        const double s = cr[k] * hinv;
-        if (s >= Kernel::support) continue;
-        sum += cxt[k] * Shape::w(s);
-        dsum -= cxt[k] * Shape::dw(s) * s;
-      }
-    });
-    dmeasure = count_norm * dsum * hinv / xti;
-    return count_norm * sum / xti;
-  };
-
-  double hh = std::min(std::max(h[i], hmin), hcap);
-  if (!(hh > 0.0)) hh = hcap;
-  gather_for(hh);
-  double lo = hmin, hi = hcap;
-  bool hi_valid = false;
-  int status = 1;
-  bool at_floor = false;    // held at hmin with more than NNGB neighbors
-  int it = 0;
-  // the first evaluation is the full set of sums at the previous step's h, which
-  // usually meets the tolerance already: then nothing else is summed
-  double dn;
-  double f = particle_sums(i, hh, dn) - nngb;
-  for (; it < maxiter; it++) {
-    if (it > 0) f = measure(hh, dn) - nngb;
-    if (std::fabs(f) <= tol * nngb || (f > 0.0 && hh <= hmin)) {    // hmin is a floor
-      status = 0;
-      at_floor = std::fabs(f) > tol * nngb;
-      break;
-    }
-    if (f < 0.0)
-      lo = hh;
-    else {
-      hi = hh;
-      hi_valid = true;
-    }
-    const double hn = dn > 0.0 ? hh - f / dn : -1.0;
-    if (f > 0.0 && hmin > 0.0 && hn <= hmin)    // try the floor itself
-      hh = hmin;
-    else if (dn > 0.0 && hn > lo && hn < hi)
-      hh = hn;
-    else if (hi_valid)
-      hh = 0.5 * (lo + hi);
-    else if (hh >= hcap) {
-      status = 2;
-      h_needed = std::max(h_needed, hcap * std::pow(nngb / (f + nngb), 1.0 / dim));
-      break;
-    } else
-      hh = dn > 0.0 ? hcap : std::min(hcap, 2.0 * hh);
-    gather_for(hh);
+    out.count = ncand;
+    out.radius = radius;
   }
-  iterations += std::min(it + 1, maxiter);
-  if (it > 0) particle_sums(i, hh, dn);
-  // held at the cap (overflow clamp; otherwise the run stops) or at the floor: the force follows
-  // from dy_i/dr_k = sum_j x_j grad_k W_ij(h_i) + dy_i/dh_i dh_i/dr_k, where the
-  // constraint gives dh_i/dr_k = -(h_i/(D yt_i)) dyt_i/dr_k / (1 + h_i/(D yt_i) dyt_i/dh_i);
-  // that second term is the A_i of f_ij = 1 - (xt_j/x_j) A_i. At h_i = hcap, h_i
-  // does not depend on the positions: dh_i/dr_k = 0, so A_i = 0 and f_ij = 1
-  // (the pair force stays antisymmetric: momentum and energy are still conserved).
-  // The same holds for an h held at the floor hmin.
-  if (status == 2 || at_floor) grad_h_factor[i] = 0.0;
+
+ private:
+  const SPHDI::SupportNeighborList &list_;
+  double **x_;
+  const double *xt_;
+  int i_ = 0;
+};
+
+/* h_i and the sums at it (sphdi_density.h) from the candidates within the list
+   radius of i, which bounds its final support (one that grows past it has the list
+   rebuilt and i solved again); then the velocity terms where they are needed and
+   the rate of h along the flow the next step's solve starts from */
+SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
+                                            ListCandidates &source)
+{
+  const Kernel &kern = pair->kernel();
+  source.select(i);
+  source.gather(std::min(support_list.built_radius(i), Kernel::support * hcap), candidates);
+  const SPHDI::SmoothingSolution s = SPHDI::solve_smoothing_length(
+      kern, pass.target, h[i], x_weight[i], xt_weight[i], source, candidates, pass.weights);
+  h[i] = s.h;
+  number_density[i] = s.sums.number_density;
+  yt[i] = s.sums.yt;
+  y[i] = s.sums.y;
+  grad_h_factor[i] = s.sums.grad_h_factor;
+  neighbors[i] = s.sums.neighbors;
+  atom->rho[i] =
+      pair->scheme().mass_density(y[i], pair->mass_of(i), atom->esph[i], pair->gamma_of(atom->type[i]));
+
   double dyt_dt = 0.0;    // d yt_i/dt at fixed h
-  if (velocity_needed) {
+  if (pass.velocity_needed) {
     const bool tc92 = kern.tc92();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
       constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
-      dyt_dt = tc92 ? velocity_terms<T, true>(i) : velocity_terms<T, false>(i);
+      dyt_dt = tc92 ? velocity_terms<T, true>(i, candidates) : velocity_terms<T, false>(i, candidates);
     });
   } else {
     divv[i] = curlv[i] = signal_velocity[i] = 0.0;
     balsara[i] = 1.0;
   }
-  // along the flow N(h, t) stays NNGB: dh/dt = -(dN/dt)/(dN/dh), dN/dt = N dyt/dt / yt
-  // (a held h has no rate)
-  const double nh = f + nngb;
-  const double rate = predict && status == 0 && !at_floor && dn > 0.0 ?
-      -nh * dyt_dt / (yt[i] * dn * hh) : 0.0;
-  if (solve_in_setup)    // no history, unless the run continues the saved state
+  const double rate = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
+  if (pass.in_setup)    // no history, unless the run continues the saved state
     dlnh_dt2[i] = continuing ? saved[i][SAVED_DLNH_DT2] : 0.0;
   else
     dlnh_dt2[i] = (rate - dlnh_dt[i]) / update->dt;
   dlnh_dt[i] = rate;
-  return status;
-}
-
-/* y, yt, n, their h-derivatives and A of particle i at smoothing length hh, over
-   the candidates solve_h(i) gathered. Returns the neighbor measure
-   N(hh) = V_D (2hh)^D yt/xt_i and dN/dh. */
-double FixDISPHH::particle_sums(int i, double hh, double &dmeasure)
-{
-  const Kernel &kern = pair->kernel();
-  const int dim = domain->dimension;
-  const double *esph = atom->esph;
-  const int *type = atom->type;
-
-  h[i] = hh;
-  const double hinv = 1.0 / hh;
-  const double w0 = kern.w(0.0);
-  const double mi = pair->mass_of(i);
-  const double gi = pair->gamma_of(type[i]);
-  // self terms (s = 0): dW/dh = -sigma h^-(D+1) D w(0)
-  double sum_n = w0, sum_yt = xt_weight[i] * w0, sum_dyt = xt_weight[i] * dim * w0;
-  double sum_y = x_weight[i] * w0, sum_dy = x_weight[i] * dim * w0;
-  double nneigh = 0.0;
-
-  const int nc = ncandidates;
-  const int *cj = cand_j.data();
-  const double *cr = cand_r.data();
-  const double *xw = x_weight, *xtw = xt_weight;
-  SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
-    using Shape = SPHDI::Shape<decltype(kernel_type)::value>;
-    for (int k = 0; k < nc; k++) {
-      const double r = cr[k];
-      const double s = r * hinv;
-      if (s >= Kernel::support) continue;
-      const int j = cj[k];
-      const double wk = Shape::w(s);
-      const double dk = dim * wk + s * Shape::dw(s);
-      sum_n += wk;
-      sum_yt += xtw[j] * wk;
-      sum_dyt += xtw[j] * dk;
-      sum_y += xw[j] * wk;
-      sum_dy += xw[j] * dk;
-      nneigh += 1.0;
-    }
-  });
-  const double wnorm = kern.sigma() * SPHDI::ipow(hinv, dim);
-  const double dnorm = -kern.sigma() * SPHDI::ipow(hinv, dim + 1);
-  number_density[i] = wnorm * sum_n;
-  yt[i] = wnorm * sum_yt;
-  y[i] = wnorm * sum_y;
-  grad_h_factor[i] = SPHDI::Scheme::grad_h_factor(dim, hh, dnorm * sum_dy, yt[i], dnorm * sum_dyt);
-  neighbors[i] = nneigh;
-  atom->rho[i] = pair->scheme().mass_density(y[i], mi, esph[i], gi);
-  // N = V_D (2h)^D yt / xt_i, dN/dh = V_D 2^D (D h^(D-1) yt + h^D dyt/dh) / xt_i
-  const double ball = SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support * hh, dim);
-  dmeasure = ball * (dim * yt[i] * hinv + dnorm * sum_dyt) / xt_weight[i];
-  return ball * yt[i] / xt_weight[i];
+  return s;
 }
 
 /* div v, |curl v| (for the Balsara switch) and the signal velocity (for fix
    disph/dt) of particle i at its final h, only where they are needed; returns
    d yt_i/dt at fixed h (with the kernel's own derivative; only with predict) */
-template <SPHDI::KernelType T, bool TC92> double FixDISPHH::velocity_terms(int i)
+template <SPHDI::KernelType T, bool TC92>
+double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
 {
   const bool need_switch = pair->viscosity().active() && pair->viscosity().balsara;
   const bool need_vsig = want_signal_velocity != 0;
@@ -757,11 +640,11 @@ template <SPHDI::KernelType T, bool TC92> double FixDISPHH::velocity_terms(int i
   const double cscale = cf.sound_scale, hubble = cf.hubble_flow;
   const double ci = cscale * sound_speed[i];
   double div = 0.0, cx = 0.0, cy = 0.0, cz = 0.0, vsig = 2.0 * ci, dyt = 0.0;
-  const int nc = ncandidates;
+  const int nc = cand.count;
   for (int k = 0; k < nc; k++) {
-    const double r = cand_r[k];
+    const double r = cand.r[k];
     if (r * hinv >= Kernel::support || r == 0.0) continue;
-    const int j = cand_j[k];
+    const int j = cand.index[k];
     const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
     const double dvx = vest[i][0] - vest[j][0], dvy = vest[i][1] - vest[j][1],
                  dvz = vest[i][2] - vest[j][2];
@@ -812,20 +695,21 @@ void FixDISPHH::predict_h(int nlocal)
   const GasTest gas = gas_test();
   for (int i = 0; i < nlocal; i++)
     if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
-      h[i] *= std::exp(std::max(-bound, std::min(bound, dt * (dlnh_dt[i] + 0.5 * dt * dlnh_dt2[i]))));
+      h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
 }
 
-void FixDISPHH::compute_sums(int setup)
+void FixDISPHH::compute_sums()
 {
   const GasTest gas = gas_test();
   check_particle_state();
-  velocity_needed = predict || want_signal_velocity ||
+  SolvePass settings;
+  settings.velocity_needed = predict || want_signal_velocity ||
       (pair->viscosity().active() && pair->viscosity().balsara);
   // the setup of a run starts from the h it is given (a run that continues the
   // saved state then repeats its last solve), a minimisation moves no particle
   // along v
-  solve_in_setup = setup || update->whichflag != 1;
-  if (predict && !solve_in_setup) predict_h(atom->nlocal);
+  settings.in_setup = update->setupflag || update->whichflag != 1;
+  if (predict && !settings.in_setup) predict_h(atom->nlocal);
   // what the step's checks need, reduced over the ranks in one MAX and one SUM
   // per pass (each reduction is a synchronisation of all ranks)
   enum { OUTGROWN, H_NEEDED, HMAX, KAPPA, MINUS_COURANT, NMAX };
@@ -852,11 +736,18 @@ void FixDISPHH::compute_sums(int setup)
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM] = {0, 0, 0, 0};
       double local_max[NMAX] = {0.0, 0.0, 0.0, 0.0, -1.0e300};
+      settings.target = {nngb, tol, hmin, hcap, maxiter};
+      settings.weights = {x_weight, xt_weight};
+      ListCandidates source(support_list, atom->x, xt_weight);
       for (int i = 0; i < nlocal; i++) {
         if (!gas(i)) continue;
-        const int status = solve_h(i, iterations, local_max[H_NEEDED]);
-        if (status == 2) local_sum[CAPPED]++;
-        else if (status == 1) local_sum[NONCONVERGED]++;
+        const SPHDI::SmoothingSolution s = solve_h(i, settings, source);
+        iterations += s.evaluations;
+        if (s.status == SPHDI::SmoothingStatus::CAP) {
+          local_sum[CAPPED]++;
+          local_max[H_NEEDED] = std::max(local_max[H_NEEDED], s.h_needed);
+        } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
+          local_sum[NONCONVERGED]++;
         if (Kernel::support * h[i] > support_list.built_radius(i)) local_max[OUTGROWN] = 1.0;
         local_max[HMAX] = std::max(local_max[HMAX], h[i]);
       }
@@ -1002,7 +893,7 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
    cflcheck times it; later steps are counted and reported at the end of the run */
 double FixDISPHH::local_courant_limit(int nlocal) const
 {
-  double limit = 1.0e300;
+  double limit = NO_COURANT_LIMIT;
   for (int i = 0; i < nlocal; i++) {
     const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
     if (vsig > 0.0) limit = std::min(limit, Kernel::support * h[i] / vsig);
@@ -1010,7 +901,8 @@ double FixDISPHH::local_courant_limit(int nlocal) const
   // comoving run: the physical support a 2h over the physical signal velocity
   // (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities)
   const SPHDI::ComovingFactors &cf = pair->comoving();
-  if (cf.active) limit *= want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale;
+  if (cf.active && limit < NO_COURANT_LIMIT)
+    limit *= want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale;
   return limit;
 }
 
@@ -1057,20 +949,24 @@ void FixDISPHH::post_run()
 
 double FixDISPHH::compute_vector(int n)
 {
-  if (n == 0) return mean_iterations;
-  if (n == 1) return static_cast<double>(nonconverged_run.total);
-  if (n == 4) return hcap;
-  if (n == 7) return list_seconds;
-  if (n == 8) return solve_seconds;
-  if (n == 9) return static_cast<double>(clamped_now);
-  if (n == 10) return static_cast<double>(clamped_run.total);
-  if (n == 11) return kappa_now;
-  if (n == 5 || n == 6) {    // list entries and interacting pairs per particle
-    const double local = n == 5 ? static_cast<double>(support_list.size())
-                                : static_cast<double>(interacting_pairs);
-    double total;
-    MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
-    return ngas > 0 ? total / ngas : 0.0;
+  switch (n) {
+    case MEAN_ITERATIONS: return mean_iterations;
+    case NONCONVERGED_RUN: return static_cast<double>(nonconverged_run.total);
+    case H_CAP: return hcap;
+    case LIST_SECONDS: return list_seconds;
+    case SOLVE_SECONDS: return solve_seconds;
+    case CLAMPED_NOW: return static_cast<double>(clamped_now);
+    case CLAMPED_RUN: return static_cast<double>(clamped_run.total);
+    case KAPPA_LARGEST: return kappa_now;
+    case LIST_ENTRIES:
+    case INTERACTING_PAIRS: {    // per particle
+      const double local = n == LIST_ENTRIES ? static_cast<double>(support_list.size())
+                                             : static_cast<double>(interacting_pairs);
+      double total;
+      MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+      return ngas > 0 ? total / ngas : 0.0;
+    }
+    default: break;
   }
   double hlo = hcap, hhi = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
@@ -1079,7 +975,7 @@ double FixDISPHH::compute_vector(int n)
     hhi = std::max(hhi, h[i]);
   }
   double result;
-  if (n == 2)
+  if (n == H_SMALLEST)
     MPI_Allreduce(&hlo, &result, 1, MPI_DOUBLE, MPI_MIN, world);
   else
     MPI_Allreduce(&hhi, &result, 1, MPI_DOUBLE, MPI_MAX, world);

@@ -18,6 +18,7 @@ FixStyle(disph/h,FixDISPHH);
 
 #include "atom.h"
 #include "fix.h"
+#include "sphdi_density.h"
 #include "sphdi_kernel.h"
 #include "sphdi_neighbors.h"
 
@@ -42,6 +43,22 @@ class FixDISPHH : public Fix {
   void min_pre_force(int) override;
   void post_run() override;
   double compute_vector(int) override;
+  // the elements of the global vector (f_ID[k + 1] is element k; doc/fix_disph_h.rst)
+  enum VectorElement {
+    MEAN_ITERATIONS,      // evaluations of N(h) per particle in the most recent solve
+    NONCONVERGED_RUN,     // solves that did not converge in this run
+    H_SMALLEST,
+    H_LARGEST,
+    H_CAP,
+    LIST_ENTRIES,         // neighbor-list entries per particle
+    INTERACTING_PAIRS,    // pairs inside max(2h_i, 2h_j) per particle
+    LIST_SECONDS,
+    SOLVE_SECONDS,
+    CLAMPED_NOW,          // particles held at hcap in the most recent solve
+    CLAMPED_RUN,
+    KAPPA_LARGEST,        // largest 1/(n dV) in the most recent solve
+    VECTOR_LENGTH
+  };
 
   void grow_arrays(int) override;
   void set_arrays(int) override;
@@ -62,6 +79,10 @@ class FixDISPHH : public Fix {
   double neighbor_cutoff() const;
   // called by fix disph/dt: also compute the per-particle signal velocity
   void request_signal_velocity() { want_signal_velocity = 1; }
+  // the Courant limit min_i 2h_i/v_sig,i over this rank's particles (fix disph/dt's
+  // step is CFL times it); NO_COURANT_LIMIT where no particle has a signal velocity
+  static constexpr double NO_COURANT_LIMIT = 1.0e300;
+  double local_courant_limit(int nlocal) const;
 
   // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
   double *h;                   // smoothing length (persistent, migrates, restart)
@@ -150,9 +171,7 @@ class FixDISPHH : public Fix {
   bigint list_ncalls;        // neighbor->ncalls at the last rebuild
   double list_margin;        // relative growth of 2h a list tolerates
   bigint interacting_pairs;  // pairs inside max(2h_i, 2h_j) at the last force pass
-  std::vector<int> cand_j;    // candidates of the particle being solved (first ncandidates)
-  int ncandidates = 0;
-  std::vector<double> cand_r, cand_xt;
+  SPHDI::Candidates candidates;    // of the particle being solved (a buffer kept between them)
 
   // a condition counted over a run: warned once at its first occurrence, the
   // total reported at the end of the run
@@ -177,10 +196,9 @@ class FixDISPHH : public Fix {
   double mean_iterations;
   double list_seconds, solve_seconds;    // time spent building the list and solving, this run
 
-  void compute_sums(int setup);
+  void compute_sums();
   void predict_h(int nlocal);
   // the local parts are computed with each solve pass and reduced with its counts
-  double local_courant_limit(int nlocal) const;    // min_i 2h_i/v_sig,i of this rank
   void local_conditioning(int nlocal, double &kappa_max, bigint &above) const;
   void check_time_step(double global_limit);
   void check_conditioning(double kappa_max, bigint above);
@@ -190,11 +208,17 @@ class FixDISPHH : public Fix {
   void reneighbor_now();
   void compute_weights(int nall);
   void build_list(int nlocal, int nall);
-  int solve_h(int i, bigint &iterations, double &h_needed);
-  bool solve_in_setup = false;    // the solve of a setup or a minimisation: no prediction
-  double particle_sums(int i, double hh, double &dmeasure);
-  template <SPHDI::KernelType T, bool TC92> double velocity_terms(int i);
-  bool velocity_needed = false;
+  // what every solve of one pass over the particles shares
+  struct SolvePass {
+    SPHDI::SmoothingTarget target;
+    SPHDI::SumWeights weights;
+    bool velocity_needed;    // div v, curl v, the signal velocity or the rate of h
+    bool in_setup;           // the solve of a setup or a minimisation: no prediction
+  };
+  class ListCandidates;
+  SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source);
+  template <SPHDI::KernelType T, bool TC92>
+  double velocity_terms(int i, const SPHDI::Candidates &cand);
   void check_particle_state();
   void grow_step_arrays();
   void save_state();

@@ -25,6 +25,12 @@ target_include_directories(test_lattice PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI
 target_link_libraries(test_lattice PRIVATE GTest::gtest_main)
 add_test(NAME lattice COMMAND test_lattice)
 
+# the smoothing-length solve and the SPH sums of one particle: LAMMPS-free
+add_executable(test_density test_density.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_density.cpp)
+target_include_directories(test_density PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+target_link_libraries(test_density PRIVATE GTest::gtest_main)
+add_test(NAME density COMMAND test_density)
+
 add_executable(test_neighbors test_neighbors.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_neighbors.cpp)
 target_include_directories(test_neighbors PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_neighbors PRIVATE GTest::gtest_main)
