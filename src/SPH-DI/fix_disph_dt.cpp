@@ -137,11 +137,9 @@ void FixDISPHDt::end_of_step()
   // evaluated afresh (LAMMPS schedules them by step, which a changing dt moves):
   // without this the dump could write a per-atom compute of an earlier step
   modify->clearstep_compute();
-  double dt_local = BIG_DT;
-  const double *h = fix_h->h;
-  const double *vsig = fix_h->signal_velocity;
-  for (int i = 0; i < atom->nlocal; i++)
-    if (vsig[i] > 0.0) dt_local = std::min(dt_local, cfl * 2.0 * h[i] / vsig[i]);
+  // the Courant limit of fix disph/h (which computes the signal velocities for it)
+  const double courant = fix_h->local_courant_limit(atom->nlocal);
+  double dt_local = courant < FixDISPHH::NO_COURANT_LIMIT ? cfl * courant : BIG_DT;
   if (softening) {
     // acceleration criterion of N-body codes: dt_i = ETA sqrt(h_soft / |a_i|), with the
     // total acceleration a_i = f_i / m_i and the softening length of the particle's type

@@ -1,4 +1,4 @@
-/* SPH-DI pair style grav/cut. See doc/pair_grav.rst.
+/* SPH-DI pair style grav/cut. See doc/pair_grav_cut.rst.
 
    pair_style grav/cut G SOFT CUT
    pair_coeff I J [SOFT [CUT]]

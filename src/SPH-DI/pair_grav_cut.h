@@ -1,7 +1,7 @@
 /* -*- c++ -*- SPH-DI pair style grav/cut: softened Newtonian gravity summed
    directly over the pairs inside a cutoff (no long-range part),
      E_ij = -G m_i m_j S(r_ij, h_ij),   F_i = -G m_i m_j K(r_ij, h_ij) (x_i - x_j),
-   with the spline softening of sphdi_softening.h. See doc/pair_grav.rst.
+   with the spline softening of sphdi_softening.h. See doc/pair_grav_cut.rst.
    Base class of pair grav/long, which shares settings, coefficients and restart. */
 #ifdef PAIR_CLASS
 // clang-format off

@@ -1,4 +1,4 @@
-/* SPH-DI pair style grav/long. See doc/pair_grav.rst.
+/* SPH-DI pair style grav/long. See doc/pair_grav_long.rst.
 
    pair_style grav/long G SOFT CUT
    pair_coeff I J [SOFT]

@@ -10,7 +10,7 @@
      kspace keyword changes) to -1, so that like "charges" attract;
    - subtracts the solver's long-range part of 1/r (erf(g r)/r for Ewald/PPPM, the
      MSM smoothing gamma(r/a)/a for MSM) from the spline-softened 1/r in real space.
-   See doc/pair_grav.rst. */
+   See doc/pair_grav_long.rst. */
 #ifdef PAIR_CLASS
 // clang-format off
 PairStyle(grav/long,PairGravLong);

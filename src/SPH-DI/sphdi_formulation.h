@@ -70,7 +70,6 @@ struct Scheme {
   }
 
   static Formulation parse(const std::string &name);
-  static const char *name(Formulation f) { return f == Formulation::DISPH ? "disph" : "ssph"; }
 };
 
 inline Formulation Scheme::parse(const std::string &name)

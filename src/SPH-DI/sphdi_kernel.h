@@ -17,6 +17,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 namespace SPHDI {
@@ -98,6 +99,16 @@ template <KernelType T, bool TC92> inline double gradient_shape(double s)
   return Shape<T>::dw(s);
 }
 
+// call f.template operator()<T>() with the kernel type as a compile-time value
+template <typename F> decltype(auto) with_kernel_type(KernelType type, F &&f)
+{
+  switch (type) {
+    case KernelType::WENDLAND_C2: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C2>());
+    case KernelType::WENDLAND_C4: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C4>());
+    default: return f(std::integral_constant<KernelType, KernelType::CUBIC>());
+  }
+}
+
 class Kernel {
  public:
   static constexpr double support = 2.0;    // W = 0 for r >= support * h
@@ -135,13 +146,6 @@ class Kernel {
     return 0.0;
   }
 
-  // derivative used for forces: the exact one, or the TC92 core for s < 2/3
-  double dw_gradient(double s) const
-  {
-    if (tc92_ && s < 2.0 / 3.0) return -1.0;
-    return dw(s);
-  }
-
   // W(r, h)
   double W(double r, double h) const
   {
@@ -149,11 +153,17 @@ class Kernel {
     return sigma_ * ipow(hinv, dim_) * w(r * hinv);
   }
 
-  // dW/dr used in grad_i W_ij = dW/dr * (r_i - r_j)/r  (TC92 if enabled)
+  // dW/dr used in grad_i W_ij = dW/dr * (r_i - r_j)/r  (TC92 if enabled), with the
+  // gradient_shape of the force loops
   double dWdr(double r, double h) const
   {
     const double hinv = 1.0 / h;
-    return sigma_ * ipow(hinv, dim_ + 1) * dw_gradient(r * hinv);
+    const double s = r * hinv;
+    const double g = with_kernel_type(type_, [&](auto kernel_type) {
+      constexpr KernelType T = decltype(kernel_type)::value;
+      return tc92_ ? gradient_shape<T, true>(s) : gradient_shape<T, false>(s);
+    });
+    return sigma_ * ipow(hinv, dim_ + 1) * g;
   }
 
   // dW/dh = -sigma h^-(D+1) [D w(s) + s w'(s)]  (always the exact derivative of W)
@@ -201,16 +211,6 @@ class Kernel {
   bool tc92_;
   double sigma_;
 };
-
-// call f.template operator()<T>() with the kernel type as a compile-time value
-template <typename F> decltype(auto) with_kernel_type(KernelType type, F &&f)
-{
-  switch (type) {
-    case KernelType::WENDLAND_C2: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C2>());
-    case KernelType::WENDLAND_C4: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C4>());
-    default: return f(std::integral_constant<KernelType, KernelType::CUBIC>());
-  }
-}
 
 }    // namespace SPHDI
 

@@ -79,7 +79,7 @@ def test_two_particles_direct(r):
 
 
 def test_two_particles_softened_form_is_the_documented_polynomial():
-    """The Python reference S, K against the closed forms of doc/pair_grav.rst."""
+    """The Python reference S, K against the closed forms of doc/pair_grav_long.rst."""
     u = np.array([0.0, 0.1, 0.3, 0.5, 0.7, 0.99, 1.0, 1.5])
     S = gv.softened_S(u, 1.0)
     K = gv.softened_K(u, 1.0)
