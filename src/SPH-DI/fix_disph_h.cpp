@@ -191,14 +191,14 @@ void FixDISPHH::init()
   limit_growths = immediate_growths = list_builds = solves_run = 0;
   iterations_run = 0.0;
   next_reneighbor = -1;
-  // the support list and the ghost atoms are valid while no atom has moved half the
-  // skin since the last reneighboring: LAMMPS must check that before every step
+  // the ghost atoms are valid while no atom has moved half the skin since the last
+  // reneighboring: LAMMPS must check that before every step (the support list
+  // tests itself, list_expired)
   if ((neighbor->every > 1 || neighbor->delay > 0) && comm->me == 0)
     error->warning(FLERR,
-                   "Fix disph/h: neigh_modify every {} delay {}: the neighbor list of the "
-                   "smoothing lengths is rebuilt only when LAMMPS reneighbors, so atoms that move "
-                   "more than half the skin between checks lose neighbors; use neigh_modify "
-                   "every 1 delay 0 check yes",
+                   "Fix disph/h: neigh_modify every {} delay {}: the ghost atoms are renewed "
+                   "only when LAMMPS reneighbors, so atoms that move more than half the skin "
+                   "between checks lose neighbors; use neigh_modify every 1 delay 0 check yes",
                    neighbor->every, neighbor->delay);
 }
 
@@ -542,6 +542,32 @@ void FixDISPHH::build_list(int nlocal, int nall)
   list_seconds += MPI_Wtime() - start;
 }
 
+/* the radius within which the support list holds every neighbor of owned atom i
+   now (sphdi_neighbors.h), with the largest displacement of any atom since the build */
+double FixDISPHH::list_complete_radius(int i, double max_displacement) const
+{
+  return support_list.complete_radius(i, support_list.displacement(i, atom->x), max_displacement);
+}
+
+/* whether the list may miss a pair at the supports 2h the solve starts from (the
+   largest displacement since the build, D, returned in max_displacement): the list
+   is kept while 2h_k - R_k + |d_k| + D <= skin for every atom k (sphdi_neighbors.h).
+   One reduction of two maxima */
+bool FixDISPHH::list_expired(int nlocal, double &max_displacement) const
+{
+  const GasTest gas = gas_test();
+  double local[2] = {0.0, -1.0e300}, global[2];    // D, max_k 2h_k - R_k + |d_k|
+  for (int i = 0; i < nlocal; i++) {
+    if (!gas(i)) continue;
+    const double d = support_list.displacement(i, atom->x);
+    local[0] = std::max(local[0], d);
+    local[1] = std::max(local[1], Kernel::support * h[i] - support_list.built_radius(i) + d);
+  }
+  MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
+  max_displacement = global[0];
+  return global[1] + global[0] > support_list.skin();
+}
+
 /* the candidates of one particle from the support list: its entries closer than
    a radius (the list holds every pair within max(R_i, R_j) + skin of the build) */
 class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
@@ -589,7 +615,8 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
 {
   const Kernel &kern = pair->kernel();
   source.select(i);
-  source.gather(std::min(support_list.built_radius(i), Kernel::support * hcap), candidates);
+  source.gather(std::min(list_complete_radius(i, pass.max_displacement), Kernel::support * hcap),
+                candidates);
   const SPHDI::SmoothingSolution s = SPHDI::solve_smoothing_length(
       kern, pass.target, h[i], x_weight[i], xt_weight[i], source, candidates, pass.weights);
   h[i] = s.h;
@@ -723,8 +750,11 @@ void FixDISPHH::compute_sums()
     const int nall = nlocal + atom->nghost;
     compute_weights(nall);
 
-    // LAMMPS reneighbored (new ghosts): give the ghosts their h, rebuild the list
+    // LAMMPS reneighbored (new atom indices, new ghosts), or the particles moved or
+    // their supports grew so far that the list may miss a pair (list_expired, with
+    // the starting h of this solve): give the ghosts their h, rebuild the list
     bool rebuild = neighbor->ncalls != list_ncalls;
+    if (!rebuild) rebuild = list_expired(nlocal, settings.max_displacement);
     if (rebuild) {
       comm_mode = COMM_H;
       comm->forward_comm(this, 1);
@@ -732,7 +762,10 @@ void FixDISPHH::compute_sums()
     }
     bigint iterations = 0;
     for (int pass = 0;; pass++) {
-      if (rebuild) build_list(nlocal, nall);
+      if (rebuild) {
+        build_list(nlocal, nall);
+        settings.max_displacement = 0.0;
+      }
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM] = {0, 0, 0, 0};
       double local_max[NMAX] = {0.0, 0.0, 0.0, 0.0, -1.0e300};
@@ -748,7 +781,8 @@ void FixDISPHH::compute_sums()
           local_max[H_NEEDED] = std::max(local_max[H_NEEDED], s.h_needed);
         } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
           local_sum[NONCONVERGED]++;
-        if (Kernel::support * h[i] > support_list.built_radius(i)) local_max[OUTGROWN] = 1.0;
+        if (Kernel::support * h[i] > list_complete_radius(i, settings.max_displacement))
+          local_max[OUTGROWN] = 1.0;
         local_max[HMAX] = std::max(local_max[HMAX], h[i]);
       }
       local_sum[ITERATIONS] = iterations;
@@ -757,8 +791,8 @@ void FixDISPHH::compute_sums()
       solve_seconds += MPI_Wtime() - solve_start;
       MPI_Allreduce(local_max, max_of, NMAX, MPI_DOUBLE, MPI_MAX, world);
       MPI_Allreduce(local_sum, sum_of, NSUM, MPI_LMP_BIGINT, MPI_SUM, world);
-      // a support that grew past its list radius may have missed neighbors:
-      // send the new h to the ghosts, rebuild with it and solve again
+      // a support that grew past the radius the list is complete within may have
+      // missed neighbors: send the new h to the ghosts, rebuild with it, solve again
       if (max_of[OUTGROWN] == 0.0) break;
       if (pass + 1 >= MAX_LIST_PASSES)
         error->all(FLERR,
@@ -958,6 +992,7 @@ double FixDISPHH::compute_vector(int n)
     case CLAMPED_NOW: return static_cast<double>(clamped_now);
     case CLAMPED_RUN: return static_cast<double>(clamped_run.total);
     case KAPPA_LARGEST: return kappa_now;
+    case LIST_BUILDS: return static_cast<double>(list_builds);
     case LIST_ENTRIES:
     case INTERACTING_PAIRS: {    // per particle
       const double local = n == LIST_ENTRIES ? static_cast<double>(support_list.size())

@@ -57,6 +57,7 @@ class FixDISPHH : public Fix {
     CLAMPED_NOW,          // particles held at hcap in the most recent solve
     CLAMPED_RUN,
     KAPPA_LARGEST,        // largest 1/(n dV) in the most recent solve
+    LIST_BUILDS,          // builds of the neighbor list in this run
     VECTOR_LENGTH
   };
 
@@ -166,7 +167,8 @@ class FixDISPHH : public Fix {
   void check_gas_types();
   void clear_non_gas(int nlocal);
 
-  // the variable-support neighbor list, rebuilt when LAMMPS reneighbors
+  // the variable-support neighbor list, rebuilt when LAMMPS reneighbors or when it
+  // may miss a pair (the particles moved, the supports grew: list_expired)
   SPHDI::SupportNeighborList support_list;
   bigint list_ncalls;        // neighbor->ncalls at the last rebuild
   double list_margin;        // relative growth of 2h a list tolerates
@@ -214,7 +216,10 @@ class FixDISPHH : public Fix {
     SPHDI::SumWeights weights;
     bool velocity_needed;    // div v, curl v, the signal velocity or the rate of h
     bool in_setup;           // the solve of a setup or a minimisation: no prediction
+    double max_displacement = 0.0;    // of any atom since the list was built
   };
+  bool list_expired(int nlocal, double &max_displacement) const;
+  double list_complete_radius(int i, double max_displacement) const;
   class ListCandidates;
   SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source);
   template <SPHDI::KernelType T, bool TC92>

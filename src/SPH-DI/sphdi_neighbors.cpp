@@ -137,6 +137,10 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
                                 int dim, double skin, const int *mask, int bit)
 {
   radius_.assign(radius, radius + nlocal);
+  skin_ = skin;
+  built_x_.resize(3 * static_cast<size_t>(nlocal));
+  for (int i = 0; i < nlocal; i++)
+    for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
   level_of_.resize(nlocal);
   offset_.assign(nlocal + 1, 0);
   auto member = [mask, bit](int j) { return !mask || (mask[j] & bit); };

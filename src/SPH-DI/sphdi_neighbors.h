@@ -7,12 +7,24 @@
    (factors of 2^(1/3)), each level binned with cells of its own largest radius, and
    particle i searches every level with the radius that level can reach. Stored
    are the pairs with r < max(R_i, R_j) + skin, where R is the support at build
-   time enlarged by a margin, so the list stays valid until LAMMPS reneighbors
-   (atoms moved skin/2) or a support grows past its margin.
+   time enlarged by a margin.
+
+   The list is kept while it still holds every pair that interacts now (the
+   Verlet-skin argument, with supports that change): a pair (i, j) it lacks had
+   r_b >= max(R_i, R_j) + skin at the build, so now, with the displacements d_i,
+   d_j since then, r >= max(R_i, R_j) + skin - |d_i| - |d_j|. It interacts when
+   r < max(H_i, H_j), H = 2h the present support; say H_i is the larger. That
+   needs |d_i| + |d_j| + H_i - R_i > skin, which cannot happen while
+       H_k - R_k + |d_k| + D <= skin   for every atom k,   D = max_k |d_k|.
+   Equivalently H_i <= complete_radius(i) = R_i + skin - |d_i| - D: every neighbor
+   of i within that radius is in the list (the same bound, with j at its worst).
+   The caller rebuilds when a support outgrows it; the list is then good for as
+   long as the particles need to move skin/2 or the supports to use the margin.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
 
+#include <cmath>
 #include <vector>
 
 namespace SPHDI {
@@ -25,10 +37,24 @@ class SupportNeighborList {
              double skin, const int *mask = nullptr, int bit = 0);
 
   int count(int i) const { return offset_[i + 1] - offset_[i]; }
+  // |x_i - x_i at the build| of owned atom i
+  double displacement(int i, const double *const *x) const
+  {
+    const double *b = &built_x_[3 * i];
+    const double dx = x[i][0] - b[0], dy = x[i][1] - b[1], dz = x[i][2] - b[2];
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  // the radius within which every neighbor of owned atom i is in the list, given its
+  // displacement since the build and the largest one of any atom, max_displacement
+  double complete_radius(int i, double displacement_i, double max_displacement) const
+  {
+    return radius_[i] + skin_ - displacement_i - max_displacement;
+  }
   const int *neighbors(int i) const { return neighbors_.data() + offset_[i]; }
   long long size() const { return offset_.empty() ? 0 : offset_.back(); }
-  // radius each owned atom had when the list was built
+  // radius each owned atom had when the list was built, and the skin
   double built_radius(int i) const { return radius_[i]; }
+  double skin() const { return skin_; }
 
  private:
   // atoms of one level binned in cells, with a contiguous copy of what the search reads.
@@ -65,6 +91,8 @@ class SupportNeighborList {
   // (its size is its capacity), so a rebuild neither reallocates nor clears it
   std::vector<int> offset_, neighbors_;
   std::vector<double> radius_;
+  std::vector<double> built_x_;    // positions of the owned atoms at the build
+  double skin_ = 0.0;
   std::vector<int> level_of_;    // level of each owned atom
   Level levels_[MAXLEVEL];
   int nlevel_ = 0;

@@ -78,3 +78,98 @@ TEST(SupportNeighborList, MaskedAtomsHaveNoPairsAndAreNoNeighbors)
 {
   expect_pairs(true);
 }
+
+namespace {
+
+// atoms moving with random velocities while their supports H = 2h grow or shrink:
+// the list is built once with R = H (1 + margin) and kept while the Verlet-skin
+// test of sphdi_neighbors.h holds (max_k H_k - R_k + |d_k|, plus max_k |d_k|, at
+// most the skin); at every step each owned atom's list must hold every j with
+// r < max(H_i, H_j) and every j within its complete_radius
+struct Moving {
+  Points p;
+  std::vector<double> velocity, support, growth;
+};
+
+Moving moving_points(int n, unsigned seed)
+{
+  Moving m{random_points(n, seed), {}, {}, {}};
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<double> vel(0.0, 0.01);
+  std::uniform_real_distribution<double> grow(-0.004, 0.006);
+  for (int k = 0; k < 3 * n; k++) m.velocity.push_back(vel(rng));
+  for (int i = 0; i < n; i++) {
+    m.support.push_back(m.p.radius[i]);
+    m.growth.push_back(grow(rng));    // relative change of H per step
+  }
+  return m;
+}
+
+double distance(const Points &p, int i, int j)
+{
+  double d2 = 0.0;
+  for (int k = 0; k < 3; k++) d2 += (p.rows[i][k] - p.rows[j][k]) * (p.rows[i][k] - p.rows[j][k]);
+  return std::sqrt(d2);
+}
+
+}    // namespace
+
+TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
+{
+  const int n = 300, nlocal = 200, steps = 100;
+  const double skin = 0.3, margin = 0.05;
+  Moving m = moving_points(n, 11);
+  SPHDI::SupportNeighborList list, stale;    // stale: the first list, never rebuilt
+  std::vector<double> built_x, radius(n);
+  auto build = [&] {
+    for (int j = 0; j < n; j++) radius[j] = m.support[j] * (1.0 + margin);
+    list.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin);
+    built_x = m.p.storage;
+  };
+  build();
+  stale.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin);
+  int builds = 1, checked_pairs = 0, missed_by_stale = 0;
+  for (int step = 0; step < steps; step++) {
+    for (int k = 0; k < 3 * n; k++) m.p.storage[k] += m.velocity[k];
+    for (int i = 0; i < n; i++) m.support[i] *= 1.0 + m.growth[i];
+    // the test, over all atoms (the "ghosts" here move on their own)
+    double max_d = 0.0, max_excess = -1e300;
+    std::vector<double> d(n);
+    for (int j = 0; j < n; j++) {
+      double d2 = 0.0;
+      for (int k = 0; k < 3; k++) d2 += (m.p.storage[3 * j + k] - built_x[3 * j + k]) * (m.p.storage[3 * j + k] - built_x[3 * j + k]);
+      d[j] = std::sqrt(d2);
+      max_d = std::max(max_d, d[j]);
+      max_excess = std::max(max_excess, m.support[j] - radius[j] + d[j]);
+    }
+    for (int i = 0; i < nlocal; i++) ASSERT_NEAR(list.displacement(i, m.p.rows.data()), d[i], 1e-12);
+    const bool expired = max_excess + max_d > skin;
+    if (expired) {
+      build();
+      builds++;
+      std::fill(d.begin(), d.end(), 0.0);
+      max_d = 0.0;
+    }
+    for (int i = 0; i < nlocal; i++) {
+      std::set<int> have(list.neighbors(i), list.neighbors(i) + list.count(i));
+      std::set<int> have_stale(stale.neighbors(i), stale.neighbors(i) + stale.count(i));
+      const double complete = list.complete_radius(i, d[i], max_d);
+      EXPECT_GE(complete, m.support[i]) << "atom " << i << " step " << step;
+      for (int j = 0; j < n; j++) {
+        if (j == i) continue;
+        const double r = distance(m.p, i, j);
+        if (r < std::max(m.support[i], m.support[j]) || r < complete) {
+          EXPECT_TRUE(have.count(j)) << "pair " << i << " " << j << " missed at step " << step;
+          checked_pairs++;
+        }
+        if (r < std::max(m.support[i], m.support[j]) && !have_stale.count(j)) missed_by_stale++;
+      }
+    }
+  }
+  // the list was kept over several steps and did expire, and the motion is large
+  // enough that a list never rebuilt misses pairs (the check can fail)
+  EXPECT_LT(builds, steps / 4);
+  EXPECT_GT(builds, 3);
+  EXPECT_GT(missed_by_stale, 100);
+  EXPECT_GT(checked_pairs, steps * nlocal);
+}

@@ -248,7 +248,7 @@ def test_time_step_far_above_the_cfl_limit_warns(tmp_path):
 
 
 def test_neighbor_checks_less_often_than_every_step_warn(tmp_path):
-    """The package's list is valid while no atom moved half the skin: LAMMPS must
+    """The ghost atoms are valid while no atom moved half the skin: LAMMPS must
     check that every step (neigh_modify every 1 delay 0), else a warning."""
     log = str(tmp_path / "log.lammps")
     lmp = sphdi.lammps(cmdargs=["-log", log, "-nocite", "-screen", "none"])
@@ -258,8 +258,8 @@ def test_neighbor_checks_less_often_than_every_step_warn(tmp_path):
             [p["e"], p["pair"], p["coeff"], p["fix"], p["integrate"], "run 0 post no"]))
     finally:
         lmp.close()
-    assert ("WARNING: Fix disph/h: neigh_modify every 2 delay 4: the neighbor list of the smoothing lengths "
-            "is rebuilt only when LAMMPS reneighbors") in open(log).read()
+    assert ("WARNING: Fix disph/h: neigh_modify every 2 delay 4: the ghost atoms are renewed "
+            "only when LAMMPS reneighbors") in open(log).read()
 
 
 def test_empty_type_range_is_a_clear_error(tmp_path):

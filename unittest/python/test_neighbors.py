@@ -87,3 +87,38 @@ def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim):
     counts, interacting_ordered = brute_force_pairs(st["x"], h, np.ones(dim))
     assert np.array_equal(st["neighbors"].astype(int), counts - 1)
     assert round(interacting_per_particle * N) == interacting_ordered
+
+
+def test_reused_list_misses_no_pair_over_many_steps_of_a_moving_gas():
+    """The list kept over steps (rebuilt only when LAMMPS reneighbors or its own
+    skin test fails) on a jittered lattice with random velocities: at every step
+    the neighbors inside 2h_i and the pairs inside max(2h_i, 2h_j) are those of a
+    brute-force search, while the list is built on fewer than half the steps."""
+    rng = np.random.default_rng(5)
+    x = S.perturbed_lattice(10, 3, jitter=0.4, seed=5)
+    N = len(x)
+    v = rng.normal(0, 0.5, (N, 3))
+    mass = np.full(N, 1.0 / N)
+    esph = mass * rng.uniform(0.5, 2.0, N)
+    lmp = S.build(x, v, mass, esph, 3, (1, 1, 1), nngb=40)
+    h0 = 0.5 * (40 / (4 / 3 * np.pi * N)) ** (1 / 3)
+    # a skin of h0/2: the fastest particles (~2 in these units) move 0.1 h0 a step
+    lmp.commands_string(f"neighbor {0.5 * h0!r} bin\ntimestep {0.05 * h0!r}\n"
+                        "dump probe all custom 1 /dev/null c_state[1]")
+    lmp.command("run 0 post no")
+    steps, builds_before = 40, lmp.numpy.extract_fix("h", 0, 1, 12)
+    for step in range(steps):
+        lmp.command("run 1 pre no post no")
+        st = S.state(lmp)
+        # (positions are wrapped into the box only when LAMMPS reneighbors)
+        counts, interacting_ordered = brute_force_pairs(st["x"] % 1.0, st["h"], np.ones(3))
+        assert np.array_equal(st["neighbors"].astype(int), counts - 1), f"step {step}"
+        assert round(lmp.numpy.extract_fix("h", 0, 1, 6) * N) == interacting_ordered, f"step {step}"
+    builds = lmp.numpy.extract_fix("h", 0, 1, 12) - builds_before
+    moved = np.abs(st["x"] - x - np.round(st["x"] - x)).max()
+    lmp.close()
+    print(f"{builds:.0f} list builds in {steps} steps, largest displacement {moved / h0:.2f} h0")
+    # four times the budget of the skin test (skin + margin): a list never rebuilt
+    # would miss pairs
+    assert moved > 1.5 * h0
+    assert 2 <= builds < steps / 2
