@@ -607,15 +607,19 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
 };
 
 /* h_i and the sums at it (sphdi_density.h) from the candidates within the list
-   radius of i, which bounds its final support (one that grows past it has the list
-   rebuilt and i solved again); then the velocity terms where they are needed and
+   radius of i; a support that grows past it gathers them up to the cap, and one
+   that grows past the radius the list is complete within has the list rebuilt and
+   i solved again; then the velocity terms where they are needed and
    the rate of h along the flow the next step's solve starts from */
 SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
                                             ListCandidates &source)
 {
   const Kernel &kern = pair->kernel();
   source.select(i);
-  source.gather(std::min(list_complete_radius(i, pass.max_displacement), Kernel::support * hcap),
+  // within the radius of the build (which the support rarely outgrows: the fewest
+  // candidates), or less where the list is complete only within less
+  const double complete = list_complete_radius(i, pass.max_displacement);
+  source.gather(std::min({support_list.built_radius(i), complete, Kernel::support * hcap}),
                 candidates);
   const SPHDI::SmoothingSolution s = SPHDI::solve_smoothing_length(
       kern, pass.target, h[i], x_weight[i], xt_weight[i], source, candidates, pass.weights);
