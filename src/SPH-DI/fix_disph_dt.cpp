@@ -138,8 +138,8 @@ void FixDISPHDt::end_of_step()
   // without this the dump could write a per-atom compute of an earlier step
   modify->clearstep_compute();
   // the Courant limit of fix disph/h (which computes the signal velocities for it)
-  const double courant = fix_h->local_courant_limit(atom->nlocal);
-  double dt_local = courant < FixDISPHH::NO_COURANT_LIMIT ? cfl * courant : BIG_DT;
+  const double courant = fix_h->local_courant_limit(atom->nlocal, cfl);
+  double dt_local = courant < FixDISPHH::NO_COURANT_LIMIT ? courant : BIG_DT;
   if (softening) {
     // acceleration criterion of N-body codes: dt_i = ETA sqrt(h_soft / |a_i|), with the
     // total acceleration a_i = f_i / m_i and the softening length of the particle's type

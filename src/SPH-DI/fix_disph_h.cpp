@@ -929,12 +929,12 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
 /* dt against the Courant limit min_i 2h_i / v_sig,i (v_sig = 2 c_i unless fix
    disph/dt has the signal velocities computed): warn, once per run, when dt exceeds
    cflcheck times it; later steps are counted and reported at the end of the run */
-double FixDISPHH::local_courant_limit(int nlocal) const
+double FixDISPHH::local_courant_limit(int nlocal, double courant_number) const
 {
   double limit = NO_COURANT_LIMIT;
   for (int i = 0; i < nlocal; i++) {
     const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
-    if (vsig > 0.0) limit = std::min(limit, Kernel::support * h[i] / vsig);
+    if (vsig > 0.0) limit = std::min(limit, courant_number * Kernel::support * h[i] / vsig);
   }
   // comoving run: the physical support a 2h over the physical signal velocity
   // (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities)

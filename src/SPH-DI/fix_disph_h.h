@@ -80,10 +80,11 @@ class FixDISPHH : public Fix {
   double neighbor_cutoff() const;
   // called by fix disph/dt: also compute the per-particle signal velocity
   void request_signal_velocity() { want_signal_velocity = 1; }
-  // the Courant limit min_i 2h_i/v_sig,i over this rank's particles (fix disph/dt's
-  // step is CFL times it); NO_COURANT_LIMIT where no particle has a signal velocity
+  // the Courant limit min_i C 2h_i/v_sig,i over this rank's particles for the Courant
+  // number C (fix disph/dt's step: C = CFL); NO_COURANT_LIMIT where no particle has a
+  // signal velocity
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
-  double local_courant_limit(int nlocal) const;
+  double local_courant_limit(int nlocal, double courant_number = 1.0) const;
 
   // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
   double *h;                   // smoothing length (persistent, migrates, restart)
@@ -171,7 +172,7 @@ class FixDISPHH : public Fix {
   // may miss a pair (the particles moved, the supports grew: list_expired)
   SPHDI::SupportNeighborList support_list;
   bigint list_ncalls;        // neighbor->ncalls at the last rebuild
-  double list_margin;        // relative growth of 2h a list tolerates
+  double list_margin;        // the list radius at a build: 2h (1 + list_margin)
   bigint interacting_pairs;  // pairs inside max(2h_i, 2h_j) at the last force pass
   SPHDI::Candidates candidates;    // of the particle being solved (a buffer kept between them)
 
