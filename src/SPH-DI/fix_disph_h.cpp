@@ -644,10 +644,14 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
     balsara[i] = 1.0;
   }
   const double rate = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
-  if (pass.in_setup)    // no history, unless the run continues the saved state
+  if (pass.in_setup) {    // no history, unless the run continues the saved state
     dlnh_dt2[i] = continuing ? saved[i][SAVED_DLNH_DT2] : 0.0;
-  else
-    dlnh_dt2[i] = (rate - dlnh_dt[i]) / update->dt;
+  } else {
+    // a repeated solve of this step (after a rebuild) finds this step's rate in
+    // dlnh_dt already: the change is taken from the previous step's rate
+    const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
+    dlnh_dt2[i] = (rate - previous) / update->dt;
+  }
   dlnh_dt[i] = rate;
   return s;
 }
@@ -770,6 +774,7 @@ void FixDISPHH::compute_sums()
         build_list(nlocal, nall);
         settings.max_displacement = 0.0;
       }
+      settings.repeated = growth > 0 || pass > 0;
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM] = {0, 0, 0, 0};
       double local_max[NMAX] = {0.0, 0.0, 0.0, 0.0, -1.0e300};

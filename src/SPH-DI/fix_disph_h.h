@@ -218,6 +218,7 @@ class FixDISPHH : public Fix {
     bool velocity_needed;    // div v, curl v, the signal velocity or the rate of h
     bool in_setup;           // the solve of a setup or a minimisation: no prediction
     double max_displacement = 0.0;    // of any atom since the list was built
+    bool repeated = false;            // this step's particles were solved before
   };
   bool list_expired(int nlocal, double &max_displacement) const;
   double list_complete_radius(int i, double max_displacement) const;
