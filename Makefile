@@ -9,7 +9,7 @@ JOBS   ?= 2
 PLUGIN_SOURCES := $(wildcard src/SPH-DI/*.cpp src/SPH-DI/*.h potentials/*) CMakeLists.txt cmake/SPHDILammps.cmake pyproject.toml
 GTEST_CONFIG := /usr/lib/x86_64-linux-gnu/cmake/GTest/GTestConfig.cmake
 
-.PHONY: all venv plugin demo test test-cpp test-python lint validate bench clean distclean FORCE
+.PHONY: all venv plugin demo test test-cpp test-python lint format validate bench clean distclean FORCE
 
 all: plugin
 
@@ -55,6 +55,10 @@ test-python: plugin
 # the Python package, its tests and the benchmarks against the rules of pyproject.toml
 lint: venv
 	$(VENV)/bin/ruff check python bench unittest/python
+
+# LAMMPS' layout of the C++ sources (.clang-format); test_style.py checks it
+format: venv
+	$(VENV)/bin/clang-format -i src/SPH-DI/*.cpp src/SPH-DI/*.h unittest/cpp/*.cpp
 
 test: test-cpp test-python
 

@@ -17,8 +17,7 @@
 using namespace LAMMPS_NS;
 
 ComputeDISPHAtom::ComputeDISPHAtom(LAMMPS *lmp, int narg, char **arg) :
-    Compute(lmp, narg, arg), nmax(0), array(nullptr), vector(nullptr), fix_h(nullptr),
-    pair(nullptr)
+    Compute(lmp, narg, arg), nmax(0), array(nullptr), vector(nullptr), fix_h(nullptr), pair(nullptr)
 {
   for (int iarg = 3; iarg < narg; iarg++) {
     int k = 0;
@@ -49,7 +48,7 @@ void ComputeDISPHAtom::init()
   auto fixes = modify->get_fix_by_style("^disph/h$");
   if (fixes.size() != 1) error->all(FLERR, "Compute disph/atom requires fix disph/h");
   fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
-  pair = dynamic_cast<PairDISPH *>(force->pair_match("^disph$", 0));
+  pair  = dynamic_cast<PairDISPH *>(force->pair_match("^disph$", 0));
   if (!pair) error->all(FLERR, "Compute disph/atom requires pair_style disph");
 }
 
@@ -57,26 +56,26 @@ void ComputeDISPHAtom::init()
 void ComputeDISPHAtom::state_of(int i, double *row) const
 {
   const auto &scheme = pair->scheme();
-  const double m = pair->mass_of(i);
+  const double m     = pair->mass_of(i);
   const double gamma = pair->gamma_of(atom->type[i]);
-  const double esph = atom->esph[i];
-  const double u = esph / m;
-  row[0] = fix_h->h[i];
-  row[1] = fix_h->number_density[i];
-  row[2] = scheme.pressure(fix_h->y[i], m, esph, gamma);
-  row[3] = scheme.mass_density(fix_h->y[i], m, esph, gamma);
-  row[4] = u;
-  row[5] = pair->units().esph_rate(atom->desph[i]) / m;
-  row[6] = pair->units().sound_speed(gamma, u);
-  row[7] = fix_h->divv[i];
-  row[8] = fix_h->curlv[i];
-  row[9] = fix_h->balsara[i];
-  row[10] = fix_h->grad_h_factor[i];
-  row[11] = fix_h->neighbors[i];
-  row[12] = fix_h->signal_velocity[i];
+  const double esph  = atom->esph[i];
+  const double u     = esph / m;
+  row[0]             = fix_h->h[i];
+  row[1]             = fix_h->number_density[i];
+  row[2]             = scheme.pressure(fix_h->y[i], m, esph, gamma);
+  row[3]             = scheme.mass_density(fix_h->y[i], m, esph, gamma);
+  row[4]             = u;
+  row[5]             = pair->units().esph_rate(atom->desph[i]) / m;
+  row[6]             = pair->units().sound_speed(gamma, u);
+  row[7]             = fix_h->divv[i];
+  row[8]             = fix_h->curlv[i];
+  row[9]             = fix_h->balsara[i];
+  row[10]            = fix_h->grad_h_factor[i];
+  row[11]            = fix_h->neighbors[i];
+  row[12]            = fix_h->signal_velocity[i];
   // the alpha_i of a time-dependent switch, else the constant alpha of the pair
   const SPHDI::Viscosity &visc = pair->viscosity();
-  row[13] = visc.time_dependent() ? fix_h->alpha[i] : visc.alpha;
+  row[13]                      = visc.time_dependent() ? fix_h->alpha[i] : visc.alpha;
 }
 
 void ComputeDISPHAtom::compute_peratom()

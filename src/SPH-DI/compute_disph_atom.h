@@ -8,12 +8,12 @@ ComputeStyle(disph/atom,ComputeDISPHAtom);
 // clang-format on
 #else
 
-#ifndef SPHDI_COMPUTE_DISPH_ATOM_H
-#define SPHDI_COMPUTE_DISPH_ATOM_H
+#  ifndef SPHDI_COMPUTE_DISPH_ATOM_H
+#    define SPHDI_COMPUTE_DISPH_ATOM_H
 
-#include "compute.h"
+#    include "compute.h"
 
-#include <vector>
+#    include <vector>
 
 namespace LAMMPS_NS {
 
@@ -28,8 +28,8 @@ class ComputeDISPHAtom : public Compute {
   static constexpr int NQUANTITIES = 14;
   // the keywords, in the column order of the keyword-less form
   static constexpr const char *KEYWORDS[NQUANTITIES] = {
-      "h", "n", "P", "rho", "u", "dudt", "c", "divv", "curlv", "balsara", "gradh", "neighbors",
-      "vsig", "alpha"};
+      "h",    "n",     "P",       "rho",   "u",         "dudt", "c",
+      "divv", "curlv", "balsara", "gradh", "neighbors", "vsig", "alpha"};
 
  private:
   std::vector<int> selected;    // index into KEYWORDS of each output column
@@ -43,5 +43,5 @@ class ComputeDISPHAtom : public Compute {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

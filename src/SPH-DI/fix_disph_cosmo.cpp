@@ -40,7 +40,7 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-constexpr double PI = 3.14159265358979323846;
+constexpr double PI     = 3.14159265358979323846;
 constexpr double BIG_DT = 1.0e300;
 // the end counts as reached within this relative distance in a
 constexpr double END_TOL = 1.0e-12;
@@ -50,30 +50,34 @@ constexpr double DENSITY_TOL = 1.0e-3;
 
 FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), H0(0.0), omega_m(1.0), omega_lambda(0.0), omega_r(0.0), a_begin(0.0),
-    a_end(0.0), dlna_max(0.01), cfl(0.3), accel_eta(0.0), soft_max(0.0), gamma(5.0 / 3.0), a_now(0.0),
-    t_now(0.0), a_half(0.0), a_next(0.0), t_next(0.0), kick_first(0.0), kick_second(0.0),
-    drift(0.0), dlna_last(0.0), reached_end(false), stopped_run(false), fix_h(nullptr), softening(nullptr),
-    desph_prev(nullptr)
+    a_end(0.0), dlna_max(0.01), cfl(0.3), accel_eta(0.0), soft_max(0.0), gamma(5.0 / 3.0),
+    a_now(0.0), t_now(0.0), a_half(0.0), a_next(0.0), t_next(0.0), kick_first(0.0),
+    kick_second(0.0), drift(0.0), dlna_last(0.0), reached_end(false), stopped_run(false),
+    fix_h(nullptr), softening(nullptr), desph_prev(nullptr)
 {
   int iarg = 3;
   while (iarg < narg) {
     const std::string kw = arg[iarg];
-    const int nval = (kw == "begin" || kw == "end") ? 2 : 1;
+    const int nval       = (kw == "begin" || kw == "end") ? 2 : 1;
     if (iarg + nval >= narg)
       error->all(FLERR, "Fix disph/cosmo: keyword '{}' needs {} value(s)", kw, nval);
     const char *val = arg[iarg + 1];
-    auto number = [&]() { return utils::numeric(FLERR, val, false, lmp); };
+    auto number     = [&]() {
+      return utils::numeric(FLERR, val, false, lmp);
+    };
     if (kw == "H0") {
       H0 = number();
       if (!(H0 > 0.0)) error->all(FLERR, "Fix disph/cosmo: H0 must be > 0, got {}", val);
     } else if (kw == "omega_m") {
       omega_m = number();
-      if (!(omega_m >= 0.0)) error->all(FLERR, "Fix disph/cosmo: omega_m must be >= 0, got {}", val);
+      if (!(omega_m >= 0.0))
+        error->all(FLERR, "Fix disph/cosmo: omega_m must be >= 0, got {}", val);
     } else if (kw == "omega_lambda") {
       omega_lambda = number();
     } else if (kw == "omega_r") {
       omega_r = number();
-      if (!(omega_r >= 0.0)) error->all(FLERR, "Fix disph/cosmo: omega_r must be >= 0, got {}", val);
+      if (!(omega_r >= 0.0))
+        error->all(FLERR, "Fix disph/cosmo: omega_r must be >= 0, got {}", val);
     } else if (kw == "begin") {
       a_begin = scale_factor_keyword(val, arg[iarg + 2], "begin");
     } else if (kw == "end") {
@@ -88,7 +92,8 @@ FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
         error->all(FLERR, "Fix disph/cosmo: cfl must be in [0,1] (0: no CFL limit), got {}", val);
     } else if (kw == "accel") {
       accel_eta = number();
-      if (!(accel_eta > 0.0)) error->all(FLERR, "Fix disph/cosmo: accel ETA must be > 0, got {}", val);
+      if (!(accel_eta > 0.0))
+        error->all(FLERR, "Fix disph/cosmo: accel ETA must be > 0, got {}", val);
     } else if (kw == "softmax") {
       soft_max = number();
       if (!(soft_max > 0.0)) error->all(FLERR, "Fix disph/cosmo: softmax must be > 0, got {}", val);
@@ -112,22 +117,22 @@ FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
   a_now = a_begin;
   t_now = cosmo->time(a_now);
   // the LAMMPS time is the cosmic time
-  update->atime = t_now;
+  update->atime     = t_now;
   update->atimestep = update->ntimestep;
 
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
 
-  time_integrate = 1;
-  restart_global = 1;
-  scalar_flag = 1;
-  vector_flag = 1;
-  size_vector = 5;
-  extscalar = 0;
-  extvector = 0;
-  global_freq = 1;
+  time_integrate      = 1;
+  restart_global      = 1;
+  scalar_flag         = 1;
+  vector_flag         = 1;
+  size_vector         = 5;
+  extscalar           = 0;
+  extvector           = 0;
+  global_freq         = 1;
   dynamic_group_allow = 0;
-  maxexchange = 1;
+  maxexchange         = 1;
 }
 
 FixDISPHCosmo::~FixDISPHCosmo()
@@ -169,7 +174,8 @@ double FixDISPHCosmo::scale_factor_keyword(const char *kind, const char *value, 
     return v;
   }
   if (strcmp(kind, "z") == 0) {
-    if (!(v > -1.0)) error->all(FLERR, "Fix disph/cosmo: {} z must be > -1, got {}", keyword, value);
+    if (!(v > -1.0))
+      error->all(FLERR, "Fix disph/cosmo: {} z must be > -1, got {}", keyword, value);
     return 1.0 / (1.0 + v);
   }
   error->all(FLERR, "Fix disph/cosmo: {} takes 'a VALUE' or 'z VALUE', got '{}'", keyword, kind);
@@ -199,7 +205,8 @@ void FixDISPHCosmo::init()
     if (!modify->get_fix_by_style(other).empty())
       error->all(FLERR,
                  "Fix disph/cosmo integrates the particles and sets the time step itself: remove "
-                 "fix {}", modify->get_fix_by_style(other)[0]->style);
+                 "fix {}",
+                 modify->get_fix_by_style(other)[0]->style);
   if (modify->get_fix_by_style("^disph/cosmo$").size() != 1)
     error->all(FLERR, "Fix disph/cosmo: only one fix disph/cosmo may be defined");
 
@@ -214,12 +221,13 @@ void FixDISPHCosmo::init()
         first = t;
         gamma = pair->gamma_of(t);
       } else if (pair->gamma_of(t) != gamma)
-        error->all(FLERR,
-                   "Fix disph/cosmo needs one gamma for all gas types, got {} (type {}) and {} (type {})",
-                   gamma, first, pair->gamma_of(t), t);
+        error->all(
+            FLERR,
+            "Fix disph/cosmo needs one gamma for all gas types, got {} (type {}) and {} (type {})",
+            gamma, first, pair->gamma_of(t), t);
     }
   }
-  fix_h = nullptr;
+  fix_h      = nullptr;
   auto fixes = modify->get_fix_by_style("^disph/h$");
   if (!fixes.empty()) {
     fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
@@ -227,7 +235,7 @@ void FixDISPHCosmo::init()
   }
 
   softening = nullptr;
-  int dim = -1;
+  int dim   = -1;
   if (force->pair) {
     auto *soft = static_cast<double **>(force->pair->extract("softening", dim));
     if (soft && dim == 2) softening = soft;
@@ -235,7 +243,8 @@ void FixDISPHCosmo::init()
   if ((soft_max > 0.0 || accel_eta > 0.0) && !softening)
     error->all(FLERR,
                "Fix disph/cosmo: keyword {} needs a gravity pair style with a softening "
-               "length (grav/cut or grav/long)", soft_max > 0.0 ? "softmax" : "accel");
+               "length (grav/cut or grav/long)",
+               soft_max > 0.0 ? "softmax" : "accel");
   // the comoving softening lengths as given (kept from the first run: later runs
   // find the values this fix has set)
   if (softening && softening_comoving.empty()) {
@@ -247,10 +256,10 @@ void FixDISPHCosmo::init()
 
   // the forces of the setup are used over the first half step (of Delta ln a =
   // dlna: the CFL limit is not known before them)
-  factors.active = true;
+  factors.active     = true;
   const double a_try = std::min(a_now * std::exp(dlna_max), a_end);
-  const double dt = std::max(cosmo->time(a_try) - t_now, 0.0);
-  const double a_hi = dt > 0.0 ? cosmo->scale_factor(t_now + 0.5 * dt) : a_now;
+  const double dt    = std::max(cosmo->time(a_try) - t_now, 0.0);
+  const double a_hi  = dt > 0.0 ? cosmo->scale_factor(t_now + 0.5 * dt) : a_now;
   set_force_factors(a_now, a_now, a_hi);
   if (dt > 0.0) update->dt = dt;
   update->dt_default = 0;
@@ -268,7 +277,7 @@ void FixDISPHCosmo::check_consistency()
   for (int i = 0; i < atom->nlocal; i++)
     mass_local += atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]];
   MPI_Allreduce(&mass_local, &mass, 1, MPI_DOUBLE, MPI_SUM, world);
-  const double density = mass / (domain->xprd * domain->yprd * domain->zprd);
+  const double density  = mass / (domain->xprd * domain->yprd * domain->zprd);
   const double expected = omega_m * 3.0 * H0 * H0 / (8.0 * PI * (*G));
   if (!(std::fabs(density - expected) <= DENSITY_TOL * expected))
     error->all(FLERR,
@@ -284,7 +293,8 @@ void FixDISPHCosmo::setup(int)
   reached_end = a_now >= a_end * (1.0 - END_TOL);
   if (reached_end) {
     if (comm->me == 0)
-      error->warning(FLERR, "Fix disph/cosmo: the scale factor {} is already at the end {}: no step",
+      error->warning(FLERR,
+                     "Fix disph/cosmo: the scale factor {} is already at the end {}: no step",
                      a_now, a_end);
     stop_run();
     return;
@@ -309,7 +319,7 @@ void FixDISPHCosmo::thermo_at_end()
   const bigint last = update->ntimestep + 1;
   if (output->next_thermo > last) {
     output->next_thermo = last;
-    output->next = std::min(output->next, last);
+    output->next        = std::min(output->next, last);
     modify->addstep_compute(last);
   }
 }
@@ -320,17 +330,17 @@ void FixDISPHCosmo::thermo_at_end()
 double FixDISPHCosmo::choose_dt()
 {
   double a_try = a_now * std::exp(dlna_max);
-  double dt = cosmo->time(a_try) - t_now;
+  double dt    = cosmo->time(a_try) - t_now;
   if (fix_h && cfl > 0.0) {
-    double local = BIG_DT, global;
-    const double *h = fix_h->h;
+    double local       = BIG_DT, global;
+    const double *h    = fix_h->h;
     const double *vsig = fix_h->signal_velocity;
     for (int i = 0; i < atom->nlocal; i++)
       if ((atom->mask[i] & groupbit) && vsig[i] > 0.0)
         local = std::min(local, cfl * 2.0 * a_now * h[i] / vsig[i]);
     MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, world);
     if (global < dt) {
-      dt = global;
+      dt    = global;
       a_try = cosmo->scale_factor(t_now + dt);
     }
   }
@@ -338,8 +348,8 @@ double FixDISPHCosmo::choose_dt()
     // the N-body criterion in physical units: dt_i = ETA sqrt(eps_i / |g_i|) with the
     // physical softening a eps_i and the physical acceleration of the summed force
     // (dw/dt = f/(m a), so |g| = |f| / (m a^2)): dt_i = ETA sqrt(eps_i a^3 m / |f|)
-    double local = BIG_DT, global;
-    double **f = atom->f;
+    double local    = BIG_DT, global;
+    double **f      = atom->f;
     const int *type = atom->type;
     for (int i = 0; i < atom->nlocal; i++) {
       if (!(atom->mask[i] & groupbit)) continue;
@@ -352,11 +362,11 @@ double FixDISPHCosmo::choose_dt()
     }
     MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, world);
     if (global < dt) {
-      dt = global;
+      dt    = global;
       a_try = cosmo->scale_factor(t_now + dt);
     }
   }
-  const double t_end = cosmo->time(a_end);
+  const double t_end     = cosmo->time(a_end);
   const double remaining = t_end - t_now;
   if (a_try >= a_end || remaining <= dt) {
     a_next = a_end;
@@ -364,7 +374,7 @@ double FixDISPHCosmo::choose_dt()
   }
   // two equal steps rather than a sliver at the end
   if (remaining < 2.0 * dt) {
-    dt = 0.5 * remaining;
+    dt    = 0.5 * remaining;
     a_try = cosmo->scale_factor(t_now + dt);
   }
   a_next = a_try;
@@ -374,11 +384,11 @@ double FixDISPHCosmo::choose_dt()
 /* the factors of the step from (a_now, t_now) to a_next = a(t_now + dt) */
 void FixDISPHCosmo::plan_step(double dt)
 {
-  t_next = t_now + dt;
-  a_half = cosmo->scale_factor(t_now + 0.5 * dt);
-  kick_first = cosmo->gravity_kick_factor(a_now, a_half);
+  t_next      = t_now + dt;
+  a_half      = cosmo->scale_factor(t_now + 0.5 * dt);
+  kick_first  = cosmo->gravity_kick_factor(a_now, a_half);
   kick_second = cosmo->gravity_kick_factor(a_half, a_next);
-  drift = cosmo->drift_factor(a_now, a_next);
+  drift       = cosmo->drift_factor(a_now, a_next);
   // the forces at a_next are used from a_half to half a step (of this size) later
   set_force_factors(a_next, a_half, cosmo->scale_factor(t_next + 0.5 * dt));
 }
@@ -387,19 +397,19 @@ void FixDISPHCosmo::plan_step(double dt)
    [a_lo, a_hi]; the softening for a_force */
 void FixDISPHCosmo::set_force_factors(double a_force, double a_lo, double a_hi)
 {
-  const double eps = 3.0 * (gamma - 1.0);
+  const double eps     = 3.0 * (gamma - 1.0);
   factors.length_scale = a_force;
-  factors.hubble_flow = cosmo->hubble(a_force) * a_force;
-  factors.sound_scale = std::pow(a_force, -0.5 * eps);
+  factors.hubble_flow  = cosmo->hubble(a_force) * a_force;
+  factors.sound_scale  = std::pow(a_force, -0.5 * eps);
   if (a_hi > a_lo) {
-    const double kick = cosmo->gravity_kick_factor(a_lo, a_hi);
+    const double kick      = cosmo->gravity_kick_factor(a_lo, a_hi);
     factors.pressure_force = cosmo->kick_integral(a_lo, a_hi, eps) / kick;
-    factors.viscous_force = cosmo->kick_integral(a_lo, a_hi, 0.0) / kick;
-    factors.viscous_heat = cosmo->kick_integral(a_lo, a_hi, 1.0 - eps) / kick;
+    factors.viscous_force  = cosmo->kick_integral(a_lo, a_hi, 0.0) / kick;
+    factors.viscous_heat   = cosmo->kick_integral(a_lo, a_hi, 1.0 - eps) / kick;
   } else {
     factors.pressure_force = std::pow(a_force, 1.0 - eps);
-    factors.viscous_force = a_force;
-    factors.viscous_heat = std::pow(a_force, eps);
+    factors.viscous_force  = a_force;
+    factors.viscous_heat   = std::pow(a_force, eps);
   }
   if (softening && soft_max > 0.0) {
     const int n = atom->ntypes;
@@ -412,9 +422,9 @@ void FixDISPHCosmo::set_force_factors(double a_force, double a_lo, double a_hi)
 /* the protocol of fix dt/reset; the LAMMPS time is set to the cosmic time t_now */
 void FixDISPHCosmo::set_dt(double dt)
 {
-  update->atime = t_now;
-  update->atimestep = update->ntimestep;
-  update->dt = dt;
+  update->atime      = t_now;
+  update->atimestep  = update->ntimestep;
+  update->dt         = dt;
   update->dt_default = 0;
   if (force->pair) force->pair->reset_dt();
   for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
@@ -423,25 +433,25 @@ void FixDISPHCosmo::set_dt(double dt)
 
 void FixDISPHCosmo::initial_integrate(int)
 {
-  double **x = atom->x;
-  double **v = atom->v;
-  double **f = atom->f;
-  double **vest = atom->vest;
-  double *esph = atom->esph;
+  double **x          = atom->x;
+  double **v          = atom->v;
+  double **f          = atom->f;
+  double **vest       = atom->vest;
+  double *esph        = atom->esph;
   const double *desph = atom->desph;
-  const int *mask = atom->mask;
+  const int *mask     = atom->mask;
   // the gas (the group of fix disph/h) also has vest and esph; dark matter x and v only
-  const bool sph = fix_h && atom->esph_flag && atom->vest_flag;
-  const double k1 = kick_first * force->ftm2v;
-  const double k12 = (kick_first + kick_second) * force->ftm2v;
+  const bool sph          = fix_h && atom->esph_flag && atom->vest_flag;
+  const double k1         = kick_first * force->ftm2v;
+  const double k12        = (kick_first + kick_second) * force->ftm2v;
   const double inv_a_next = 1.0 / a_next;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double minv = 1.0 / (atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]]);
-    const bool gas = sph && fix_h->is_gas(i);
+    const bool gas    = sph && fix_h->is_gas(i);
     for (int k = 0; k < 3; k++) {
       const double w0 = a_now * v[i][k];
-      const double w = w0 + k1 * minv * f[i][k];
+      const double w  = w0 + k1 * minv * f[i][k];
       // the peculiar velocity predicted at a_next for the SPH forces (as fix sph)
       if (gas) vest[i][k] = (w0 + k12 * minv * f[i][k]) * inv_a_next;
       x[i][k] += w * drift;
@@ -458,14 +468,14 @@ void FixDISPHCosmo::initial_integrate(int)
 
 void FixDISPHCosmo::final_integrate()
 {
-  double **v = atom->v;
-  double **f = atom->f;
-  double *esph = atom->esph;
+  double **v          = atom->v;
+  double **f          = atom->f;
+  double *esph        = atom->esph;
   const double *desph = atom->desph;
-  const int *mask = atom->mask;
-  const bool sph = fix_h && atom->esph_flag;
-  const double k2 = kick_second * force->ftm2v / a_next;
-  const double k2e = kick_second * force->ftm2v;
+  const int *mask     = atom->mask;
+  const bool sph      = fix_h && atom->esph_flag;
+  const double k2     = kick_second * force->ftm2v / a_next;
+  const double k2e    = kick_second * force->ftm2v;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     const double minv = 1.0 / (atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]]);
@@ -477,15 +487,17 @@ void FixDISPHCosmo::final_integrate()
 void FixDISPHCosmo::end_of_step()
 {
   dlna_last = std::log(a_next / a_now);
-  a_now = a_next;
-  t_now = t_next;
+  a_now     = a_next;
+  t_now     = t_next;
   if (a_now >= a_end * (1.0 - END_TOL)) {
-    reached_end = true;
-    update->atime = t_now;
+    reached_end       = true;
+    update->atime     = t_now;
     update->atimestep = update->ntimestep;
     if (comm->me == 0)
-      utils::logmesg(lmp, "Fix disph/cosmo: reached a = {:.10g} (z = {:.10g}) at step {}: run "
-                          "stopped\n", a_now, 1.0 / a_now - 1.0, update->ntimestep);
+      utils::logmesg(lmp,
+                     "Fix disph/cosmo: reached a = {:.10g} (z = {:.10g}) at step {}: run "
+                     "stopped\n",
+                     a_now, 1.0 / a_now - 1.0, update->ntimestep);
     stop_run();
     return;
   }
@@ -535,7 +547,7 @@ void FixDISPHCosmo::write_restart(FILE *fp)
 {
   if (comm->me != 0) return;
   const double state = a_now;
-  const int size = sizeof(double);
+  const int size     = sizeof(double);
   fwrite(&size, sizeof(int), 1, fp);
   fwrite(&state, sizeof(double), 1, fp);
 }
@@ -547,6 +559,6 @@ void FixDISPHCosmo::restart(char *buf)
   a_now = state;
   t_now = cosmo->time(a_now);
   // the constructor set the LAMMPS time to the begin: back to the restart's
-  update->atime = t_now;
+  update->atime     = t_now;
   update->atimestep = update->ntimestep;
 }

@@ -15,14 +15,14 @@ FixStyle(disph/cosmo,FixDISPHCosmo);
 // clang-format on
 #else
 
-#ifndef SPHDI_FIX_DISPH_COSMO_H
-#define SPHDI_FIX_DISPH_COSMO_H
+#  ifndef SPHDI_FIX_DISPH_COSMO_H
+#    define SPHDI_FIX_DISPH_COSMO_H
 
-#include "fix.h"
-#include "sphdi_cosmology.h"
+#    include "fix.h"
+#    include "sphdi_cosmology.h"
 
-#include <memory>
-#include <vector>
+#    include <memory>
+#    include <vector>
 
 namespace LAMMPS_NS {
 
@@ -53,11 +53,11 @@ class FixDISPHCosmo : public Fix {
   std::unique_ptr<SPHDI::Cosmology> cosmo;
   double H0, omega_m, omega_lambda, omega_r;
   double a_begin, a_end;
-  double dlna_max;       // largest change of ln a per step
-  double cfl;            // Courant number of the physical CFL limit (0: none)
-  double accel_eta;      // ETA of the acceleration limit (0: none)
-  double soft_max;       // largest physical gravitational softening (0: none)
-  double gamma;          // the one adiabatic index of the gas
+  double dlna_max;     // largest change of ln a per step
+  double cfl;          // Courant number of the physical CFL limit (0: none)
+  double accel_eta;    // ETA of the acceleration limit (0: none)
+  double soft_max;     // largest physical gravitational softening (0: none)
+  double gamma;        // the one adiabatic index of the gas
 
   // the state at the start of the step and the step planned from it
   double a_now, t_now;
@@ -69,9 +69,9 @@ class FixDISPHCosmo : public Fix {
   SPHDI::ComovingFactors factors;
 
   FixDISPHH *fix_h;
-  double **softening;                   // of the gravity pair style (nullptr: none)
+  double **softening;                        // of the gravity pair style (nullptr: none)
   std::vector<double> softening_comoving;    // the values given, per type pair
-  double *desph_prev;                   // desph of the first half kick, per atom
+  double *desph_prev;                        // desph of the first half kick, per atom
 
   double scale_factor_keyword(const char *kind, const char *value, const char *keyword);
   void check_consistency();
@@ -86,5 +86,5 @@ class FixDISPHCosmo : public Fix {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

@@ -38,7 +38,8 @@ FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
 {
   if (narg < 4) error->all(FLERR, "Illegal fix disph/dt command: fix ID group disph/dt CFL ...");
   cfl = utils::numeric(FLERR, arg[3], false, lmp);
-  if (!(cfl > 0.0 && cfl <= 1.0)) error->all(FLERR, "Fix disph/dt: CFL must be in (0,1], got {}", arg[3]);
+  if (!(cfl > 0.0 && cfl <= 1.0))
+    error->all(FLERR, "Fix disph/dt: CFL must be in (0,1], got {}", arg[3]);
   int iarg = 4;
   while (iarg < narg) {
     const std::string kw = arg[iarg];
@@ -51,7 +52,7 @@ FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
     const double val = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
     if (kw == "tend") {
       has_tend = true;
-      tend = val;
+      tend     = val;
     } else if (kw == "dtmin") {
       if (val < 0.0) error->all(FLERR, "Fix disph/dt: dtmin must be >= 0, got {}", arg[iarg + 1]);
       dtmin = val;
@@ -59,7 +60,8 @@ FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
       if (!(val > 0.0)) error->all(FLERR, "Fix disph/dt: dtmax must be > 0, got {}", arg[iarg + 1]);
       dtmax = val;
     } else if (kw == "accel") {
-      if (!(val > 0.0)) error->all(FLERR, "Fix disph/dt: accel ETA must be > 0, got {}", arg[iarg + 1]);
+      if (!(val > 0.0))
+        error->all(FLERR, "Fix disph/dt: accel ETA must be > 0, got {}", arg[iarg + 1]);
       accel_eta = val;
     } else {
       error->all(FLERR, "Fix disph/dt: unknown keyword '{}'", kw);
@@ -69,9 +71,9 @@ FixDISPHDt::FixDISPHDt(LAMMPS *lmp, int narg, char **arg) :
   if (dtmax > 0.0 && dtmin > dtmax)
     error->all(FLERR, "Fix disph/dt: dtmin {} is larger than dtmax {}", dtmin, dtmax);
   scalar_flag = 1;
-  extscalar = 0;
+  extscalar   = 0;
   global_freq = 1;
-  nevery = 1;
+  nevery      = 1;
 }
 
 int FixDISPHDt::setmask()
@@ -124,8 +126,10 @@ void FixDISPHDt::end_of_step()
   if (has_tend && now >= tend - REACHED * update->dt) {
     if (!stopped && update->nsteps > 0 && comm->me == 0) {
       if (update->setupflag)
-        utils::logmesg(lmp, "Fix disph/dt: the run starts at time {:.15g}, at or after tend = {}: "
-                            "it ends at once\n", now, tend);
+        utils::logmesg(lmp,
+                       "Fix disph/dt: the run starts at time {:.15g}, at or after tend = {}: "
+                       "it ends at once\n",
+                       now, tend);
       else
         utils::logmesg(lmp, "Fix disph/dt: the run ends at time {:.15g} = tend at step {}\n", now,
                        update->ntimestep);
@@ -139,11 +143,11 @@ void FixDISPHDt::end_of_step()
   modify->clearstep_compute();
   // the Courant limit of fix disph/h (which computes the signal velocities for it)
   const double courant = fix_h->local_courant_limit(atom->nlocal, cfl);
-  double dt_local = courant < FixDISPHH::NO_COURANT_LIMIT ? courant : BIG_DT;
+  double dt_local      = courant < FixDISPHH::NO_COURANT_LIMIT ? courant : BIG_DT;
   if (softening) {
     // acceleration criterion of N-body codes: dt_i = ETA sqrt(h_soft / |a_i|), with the
     // total acceleration a_i = f_i / m_i and the softening length of the particle's type
-    double **f = atom->f;
+    double **f      = atom->f;
     const int *type = atom->type;
     for (int i = 0; i < atom->nlocal; i++) {
       const double m = atom->rmass_flag ? atom->rmass[i] : atom->mass[type[i]];
@@ -158,13 +162,13 @@ void FixDISPHDt::end_of_step()
   if (dt >= BIG_DT) return;
   if (dtmin > 0.0) dt = std::max(dt, dtmin);
   if (dtmax > 0.0) dt = std::min(dt, dtmax);
-  dt = land_on_next_time(dt, now);
+  dt          = land_on_next_time(dt, now);
   laststep_dt = dt;
   if (dt == update->dt) return;
 
   // the protocol of fix dt/reset: keep the elapsed time right, then tell everyone
   update->update_time();
-  update->dt = dt;
+  update->dt         = dt;
   update->dt_default = 0;
   if (force->pair) force->pair->reset_dt();
   for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
@@ -180,12 +184,12 @@ void FixDISPHDt::end_of_step()
 double FixDISPHDt::land_on_next_time(double dt, double now) const
 {
   const double reached = now + REACHED * dt;
-  double next = BIG_DT;
+  double next          = BIG_DT;
   if (has_tend && tend > reached) next = tend;
   for (int i = 0; land_on_dumps && i < output->ndump; i++) {
     if (!output->mode_dump[i]) continue;
     const double delta = output->every_time_dump[i];
-    double t = output->next_time_dump[i];
+    double t           = output->next_time_dump[i];
     if (delta > 0.0) {
       t = delta * (std::floor(reached / delta) + 1.0);
     } else if (t <= reached && output->ivar_dump[i] >= 0) {

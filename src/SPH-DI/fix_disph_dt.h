@@ -6,10 +6,10 @@ FixStyle(disph/dt,FixDISPHDt);
 // clang-format on
 #else
 
-#ifndef SPHDI_FIX_DISPH_DT_H
-#define SPHDI_FIX_DISPH_DT_H
+#  ifndef SPHDI_FIX_DISPH_DT_H
+#    define SPHDI_FIX_DISPH_DT_H
 
-#include "fix.h"
+#    include "fix.h"
 
 namespace LAMMPS_NS {
 
@@ -33,7 +33,7 @@ class FixDISPHDt : public Fix {
   bool land_on_dumps;    // shorten steps to end on the output times of time-based dumps
   bool has_tend;         // shorten steps to end on tend, and stop the run there
   double tend;
-  bool stopped;          // this fix ended the run (the timeout it forced is undone after it)
+  bool stopped;    // this fix ended the run (the timeout it forced is undone after it)
   FixDISPHH *fix_h;
 
   double current_time() const;
@@ -42,5 +42,5 @@ class FixDISPHDt : public Fix {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

@@ -56,13 +56,14 @@ const StepArray STEP_ARRAYS[] = {
 }    // namespace
 
 FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr), divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr),
-    yt(nullptr), number_density(nullptr), divv(nullptr), curlv(nullptr),
-    signal_velocity(nullptr), neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr),
-    sound_speed(nullptr), list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0),
-    want_signal_velocity(0), comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0),
-    list_ncalls(-1), list_margin(0.05), interacting_pairs(0), mean_iterations(0.0),
-    list_seconds(0.0), solve_seconds(0.0)
+    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr),
+    divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
+    number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
+    neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr),
+    list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25),
+    maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0), want_signal_velocity(0),
+    comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0), list_ncalls(-1), list_margin(0.05),
+    interacting_pairs(0), mean_iterations(0.0), list_seconds(0.0), solve_seconds(0.0)
 {
   all_gas = igroup == 0;
   if (narg < 4) error->all(FLERR, "Illegal fix disph/h command: fix ID group disph/h NNGB ...");
@@ -79,7 +80,8 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     const char *val = arg[iarg + 1];
     if (kw == "tol") {
       tol = utils::numeric(FLERR, val, false, lmp);
-      if (!(tol > 0.0 && tol < 1.0)) error->all(FLERR, "Fix disph/h: tol must be in (0,1), got {}", val);
+      if (!(tol > 0.0 && tol < 1.0))
+        error->all(FLERR, "Fix disph/h: tol must be in (0,1), got {}", val);
     } else if (kw == "hmin") {
       hmin = utils::numeric(FLERR, val, false, lmp);
       if (hmin < 0.0) error->all(FLERR, "Fix disph/h: hmin must be >= 0, got {}", val);
@@ -117,16 +119,16 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   if (hmax_user > 0.0 && hmin >= hmax_user)
     error->all(FLERR, "Fix disph/h: hmin {} must be smaller than hmax {}", hmin, hmax_user);
 
-  restart_peratom = 1;
+  restart_peratom  = 1;
   create_attribute = 1;
   force_reneighbor = 1;    // a reneighbor is asked for when the ghost cutoff must grow
-  next_reneighbor = -1;
-  maxexchange = NEXCHANGE + SAVED_FLAG;
-  comm_forward = 5;
-  vector_flag = 1;
-  size_vector = VECTOR_LENGTH;
-  extvector = 0;
-  global_freq = 1;
+  next_reneighbor  = -1;
+  maxexchange      = NEXCHANGE + SAVED_FLAG;
+  comm_forward     = 5;
+  vector_flag      = 1;
+  size_vector      = VECTOR_LENGTH;
+  extvector        = 0;
+  global_freq      = 1;
 
   grow_arrays(atom->nmax);
   atom->add_callback(Atom::GROW);
@@ -171,14 +173,15 @@ void FixDISPHH::init()
   if (!pair) error->all(FLERR, "Fix disph/h requires pair_style disph");
   list_ncalls = -1;    // the support list is rebuilt at the first step of every run
   // a particle alone counts V_D 2^D sigma w(0) neighbors: NNGB must be larger
-  const int dim = domain->dimension;
+  const int dim             = domain->dimension;
   const SPHDI::Kernel &kern = pair->kernel();
-  const double self = SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) *
-      kern.sigma() * kern.w(0.0);
+  const double self =
+      SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) * kern.sigma() * kern.w(0.0);
   ngas = group->count(igroup);
   check_gas_types();
   if (nngb >= ngas)
-    error->all(FLERR, "Fix disph/h: NNGB = {} is not smaller than the number of particles {} in group {}",
+    error->all(FLERR,
+               "Fix disph/h: NNGB = {} is not smaller than the number of particles {} in group {}",
                nngb, ngas, group->names[igroup]);
   if (nngb <= self)
     error->all(FLERR,
@@ -191,8 +194,8 @@ void FixDISPHH::init()
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
   limit_growths = immediate_growths = list_builds = solves_run = 0;
-  iterations_run = 0.0;
-  next_reneighbor = -1;
+  iterations_run                                               = 0.0;
+  next_reneighbor                                              = -1;
   // the ghost atoms are valid while no atom has moved half the skin since the last
   // reneighboring: LAMMPS must check that before every step (the support list
   // tests itself, list_expired)
@@ -218,18 +221,20 @@ void FixDISPHH::check_gas_types()
   for (int t = 1; t <= ntypes; t++) {
     const bigint outside = count[2 * t], inside = count[2 * t + 1];
     if (pair->is_gas_type(t) && outside > 0)
-      error->all(FLERR,
-                 "Fix disph/h: type {} has a pair disph coefficient (gamma {}), but {} of its atoms "
-                 "are not in group {} of fix {}: pair disph acts on the gas of that group only; put "
-                 "all atoms of type {} in the group, or give type {} no pair disph coefficient "
-                 "(pair_style hybrid/overlay disph ... grav/long, pair_coeff for the gas types only)",
-                 t, pair->gamma_of(t), outside, gname, id, t, t);
+      error->all(
+          FLERR,
+          "Fix disph/h: type {} has a pair disph coefficient (gamma {}), but {} of its atoms "
+          "are not in group {} of fix {}: pair disph acts on the gas of that group only; put "
+          "all atoms of type {} in the group, or give type {} no pair disph coefficient "
+          "(pair_style hybrid/overlay disph ... grav/long, pair_coeff for the gas types only)",
+          t, pair->gamma_of(t), outside, gname, id, t, t);
     if (!pair->is_gas_type(t) && inside > 0)
-      error->all(FLERR,
-                 "Fix disph/h: {} atoms of type {} are in group {} of fix {}, but type {} has no pair "
-                 "disph coefficient: the SPH sums would include particles that are not gas (dark "
-                 "matter, for example); define fix disph/h for the group of the gas types only",
-                 inside, t, gname, id, t);
+      error->all(
+          FLERR,
+          "Fix disph/h: {} atoms of type {} are in group {} of fix {}, but type {} has no pair "
+          "disph coefficient: the SPH sums would include particles that are not gas (dark "
+          "matter, for example); define fix disph/h for the group of the gas types only",
+          inside, t, gname, id, t);
   }
 }
 
@@ -238,7 +243,7 @@ double FixDISPHH::initial_guess(int i, double mean_number_density) const
 {
   const double m = atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]];
   const double n = (atom->rho[i] > 0.0 && m > 0.0) ? atom->rho[i] / m : mean_number_density;
-  const int dim = domain->dimension;
+  const int dim  = domain->dimension;
   return 0.5 * std::pow(nngb / (SPHDI::unit_ball_volume(dim) * n), 1.0 / dim);
 }
 
@@ -268,7 +273,7 @@ void FixDISPHH::start_run_limit()
   // with NNGB < N a support never needs to exceed a periodic box; a far larger limit
   // only multiplies the ghost atoms (periodic images) without bound. Open
   // (shrink-wrapped) dimensions set no bound: an expanding gas may need more.
-  double period = 0.0;
+  double period       = 0.0;
   const double prd[3] = {domain->xprd, domain->yprd, domain->zprd};
   for (int d = 0; d < domain->dimension; d++)
     if (domain->periodicity[d]) period = std::max(period, prd[d]);
@@ -351,7 +356,7 @@ void FixDISPHH::reneighbor_now()
   const int nall = atom->nlocal + atom->nghost;
   for (int i = 0; i < nall; i++) {
     atom->f[i][0] = atom->f[i][1] = atom->f[i][2] = 0.0;
-    atom->desph[i] = 0.0;
+    atom->desph[i]                                = 0.0;
     if (atom->drho) atom->drho[i] = 0.0;
     if (atom->torque_flag) atom->torque[i][0] = atom->torque[i][1] = atom->torque[i][2] = 0.0;
   }
@@ -374,16 +379,19 @@ void FixDISPHH::check_particle_state()
 {
   // instantiated twice: for group all the test is compiled out
   auto loops = [&](auto gas) {
-    double **x = atom->x;
-    double **v = atom->v;
+    double **x         = atom->x;
+    double **v         = atom->v;
     const double *esph = atom->esph;
     for (int i = 0; i < atom->nlocal; i++) {
       if (!gas(i)) continue;
       const double m = pair->mass_of(i);
       if (!(m > 0.0))
-        error->one(FLERR, "Fix disph/h: atom {} has mass {} (must be > 0) at step {} (type {}, gas of group {})",
-                   atom->tag[i], m, update->ntimestep, atom->type[i], group->names[igroup]);
-      if (!std::isfinite(x[i][0] + x[i][1] + x[i][2]) || !std::isfinite(v[i][0] + v[i][1] + v[i][2]))
+        error->one(
+            FLERR,
+            "Fix disph/h: atom {} has mass {} (must be > 0) at step {} (type {}, gas of group {})",
+            atom->tag[i], m, update->ntimestep, atom->type[i], group->names[igroup]);
+      if (!std::isfinite(x[i][0] + x[i][1] + x[i][2]) ||
+          !std::isfinite(v[i][0] + v[i][1] + v[i][2]))
         error->one(FLERR, "Fix disph/h: atom {} has a non-finite position or velocity at step {}",
                    atom->tag[i], update->ntimestep);
       if (!(esph[i] > 0.0) || !std::isfinite(esph[i]))
@@ -393,7 +401,10 @@ void FixDISPHH::check_particle_state()
                    atom->tag[i], esph[i], update->ntimestep, atom->type[i], group->names[igroup]);
     }
   };
-  if (all_gas) return loops([](int) { return true; });
+  if (all_gas)
+    return loops([](int) {
+      return true;
+    });
   return loops(gas_test());
 }
 
@@ -408,13 +419,13 @@ void FixDISPHH::setup_pre_force(int)
   if (continuing && comm->me == 0)
     utils::logmesg(lmp, "Fix disph/h: the run continues the saved state of the last step (its "
                         "velocity estimates and half-step energies enter the first forces)\n");
-  double **v = atom->v;
+  double **v    = atom->v;
   double **vest = atom->vest;
   for (int i = 0; i < atom->nlocal; i++) {
     for (int k = 0; k < 3; k++) {
       if (continuing) {
         saved[i][SAVED_V + k] = v[i][k];
-        v[i][k] = saved[i][SAVED_VEST + k];
+        v[i][k]               = saved[i][SAVED_VEST + k];
       }
       vest[i][k] = v[i][k];
     }
@@ -425,9 +436,8 @@ void FixDISPHH::setup_pre_force(int)
   compute_sums();
   if (!lattice_checked) {    // once per fix: particles on a perfect lattice stay on it
     lattice_checked = true;
-    auto histogram =
-        SPHDI::neighborhood_histogram(atom->x, h, support_list, atom->nlocal, Kernel::support,
-                                      gas_mask(), groupbit);
+    auto histogram  = SPHDI::neighborhood_histogram(atom->x, h, support_list, atom->nlocal,
+                                                    Kernel::support, gas_mask(), groupbit);
     MPI_Allreduce(MPI_IN_PLACE, histogram.data(), SPHDI::LATTICE_BUCKETS, MPI_LONG_LONG, MPI_SUM,
                   world);
     const double on_lattice = SPHDI::lattice_fraction(histogram);
@@ -462,12 +472,12 @@ void FixDISPHH::save_state()
     double *row = saved[i];
     domain->unmap(x[i], atom->image[i], row + SAVED_X);
     for (int k = 0; k < 3; k++) {
-      row[SAVED_V + k] = v[i][k];
+      row[SAVED_V + k]    = v[i][k];
       row[SAVED_VEST + k] = vest[i][k];
     }
-    row[SAVED_E] = atom->esph[i];
+    row[SAVED_E]        = atom->esph[i];
     row[SAVED_DLNH_DT2] = dlnh_dt2[i];
-    row[SAVED_FLAG] = 1.0;
+    row[SAVED_FLAG]     = 1.0;
   }
 }
 
@@ -476,7 +486,7 @@ void FixDISPHH::save_state()
 bool FixDISPHH::state_unchanged() const
 {
   const double scale = std::max({domain->xprd, domain->yprd, domain->zprd});
-  int ok = 1;
+  int ok             = 1;
   double **x = atom->x, **v = atom->v;
   for (int i = 0; i < atom->nlocal && ok; i++) {
     const double *row = saved[i];
@@ -484,7 +494,8 @@ bool FixDISPHH::state_unchanged() const
     double xu[3];
     domain->unmap(x[i], atom->image[i], xu);
     for (int k = 0; k < 3 && ok; k++)
-      if (std::fabs(xu[k] - row[SAVED_X + k]) > 1.0e-12 * scale || v[i][k] != row[SAVED_V + k]) ok = 0;
+      if (std::fabs(xu[k] - row[SAVED_X + k]) > 1.0e-12 * scale || v[i][k] != row[SAVED_V + k])
+        ok = 0;
   }
   int all_ok;
   MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, world);
@@ -509,8 +520,8 @@ void FixDISPHH::compute_weights(int nall)
   // instantiated twice: for group all the test is compiled out
   auto loops = [&](auto gas) {
     const SPHDI::Scheme &scheme = pair->scheme();
-    const double *esph = atom->esph;
-    const int *type = atom->type;
+    const double *esph          = atom->esph;
+    const int *type             = atom->type;
     for (int j = 0; j < nall; j++) {
       if (!gas(j)) {
         x_weight[j] = xt_weight[j] = sound_speed[j] = 0.0;
@@ -518,12 +529,15 @@ void FixDISPHH::compute_weights(int nall)
       }
       const double m = pair->mass_of(j);
       const double g = pair->gamma_of(type[j]);
-      x_weight[j] = scheme.volume_weight(m, esph[j], g);
-      xt_weight[j] = scheme.constraint_weight(m);
+      x_weight[j]    = scheme.volume_weight(m, esph[j], g);
+      xt_weight[j]   = scheme.constraint_weight(m);
       sound_speed[j] = pair->units().sound_speed(g, esph[j] / m);
     }
   };
-  if (all_gas) return loops([](int) { return true; });
+  if (all_gas)
+    return loops([](int) {
+      return true;
+    });
   return loops(gas_test());
 }
 
@@ -534,7 +548,8 @@ void FixDISPHH::build_list(int nlocal, int nall)
   // size 0 (every h is estimated before the first build; this guards that)
   for (int i = 0; i < nlocal; i++)
     if (is_gas(i) && !(h[i] > 0.0))
-      error->one(FLERR, "Fix disph/h: atom {} has smoothing length {} before the neighbor list is "
+      error->one(FLERR,
+                 "Fix disph/h: atom {} has smoothing length {} before the neighbor list is "
                  "built at step {} (set hmin, or h in the data file)",
                  atom->tag[i], h[i], update->ntimestep);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
@@ -558,12 +573,12 @@ double FixDISPHH::list_complete_radius(int i, double max_displacement) const
 bool FixDISPHH::list_expired(int nlocal, double &max_displacement) const
 {
   const GasTest gas = gas_test();
-  double local[2] = {0.0, -1.0e300}, global[2];    // D, max_k 2h_k - R_k + |d_k|
+  double local[2]   = {0.0, -1.0e300}, global[2];    // D, max_k 2h_k - R_k + |d_k|
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
     const double d = support_list.displacement(i, atom->x);
-    local[0] = std::max(local[0], d);
-    local[1] = std::max(local[1], Kernel::support * h[i] - support_list.built_radius(i) + d);
+    local[0]       = std::max(local[0], d);
+    local[1]       = std::max(local[1], Kernel::support * h[i] - support_list.built_radius(i) + d);
   }
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
   max_displacement = global[0];
@@ -582,22 +597,22 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
   void gather(double radius, SPHDI::Candidates &out) override
   {
     const int *jlist = list_.neighbors(i_);
-    const int jnum = list_.count(i_);
+    const int jnum   = list_.count(i_);
     out.reserve(jnum);
-    const double *xi = x_[i_];
+    const double *xi       = x_[i_];
     const double radius_sq = radius * radius;
-    int ncand = 0;
+    int ncand              = 0;
     for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj];
+      const int j     = jlist[jj];
       const double dx = xi[0] - x_[j][0], dy = xi[1] - x_[j][1], dz = xi[2] - x_[j][2];
       const double rsq = dx * dx + dy * dy + dz * dz;
       if (rsq >= radius_sq) continue;
       out.index[ncand] = j;
-      out.r[ncand] = std::sqrt(rsq);
-      out.xt[ncand] = xt_[j];
+      out.r[ncand]     = std::sqrt(rsq);
+      out.xt[ncand]    = xt_[j];
       ncand++;
     }
-    out.count = ncand;
+    out.count  = ncand;
     out.radius = radius;
   }
 
@@ -613,8 +628,7 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
    that grows past the radius the list is complete within has the list rebuilt and
    i solved again; then the velocity terms where they are needed and
    the rate of h along the flow the next step's solve starts from */
-SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
-                                            ListCandidates &source)
+SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCandidates &source)
 {
   const Kernel &kern = pair->kernel();
   source.select(i);
@@ -625,25 +639,26 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
                 candidates);
   const SPHDI::SmoothingSolution s = SPHDI::solve_smoothing_length(
       kern, pass.target, h[i], x_weight[i], xt_weight[i], source, candidates, pass.weights);
-  h[i] = s.h;
+  h[i]              = s.h;
   number_density[i] = s.sums.number_density;
-  yt[i] = s.sums.yt;
-  y[i] = s.sums.y;
-  grad_h_factor[i] = s.sums.grad_h_factor;
-  neighbors[i] = s.sums.neighbors;
-  atom->rho[i] =
-      pair->scheme().mass_density(y[i], pair->mass_of(i), atom->esph[i], pair->gamma_of(atom->type[i]));
+  yt[i]             = s.sums.yt;
+  y[i]              = s.sums.y;
+  grad_h_factor[i]  = s.sums.grad_h_factor;
+  neighbors[i]      = s.sums.neighbors;
+  atom->rho[i]      = pair->scheme().mass_density(y[i], pair->mass_of(i), atom->esph[i],
+                                                  pair->gamma_of(atom->type[i]));
 
   double dyt_dt = 0.0;    // d yt_i/dt at fixed h
   if (pass.velocity_needed) {
     const bool tc92 = kern.tc92();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
       constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
-      dyt_dt = tc92 ? velocity_terms<T, true>(i, candidates) : velocity_terms<T, false>(i, candidates);
+      dyt_dt                        = tc92 ? velocity_terms<T, true>(i, candidates)
+                                           : velocity_terms<T, false>(i, candidates);
     });
   } else {
     divv[i] = curlv[i] = signal_velocity[i] = 0.0;
-    balsara[i] = 1.0;
+    balsara[i]                              = 1.0;
   }
   const double rate = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
   if (pass.in_setup) {    // no history, unless the run continues the saved state
@@ -652,7 +667,7 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass,
     // a repeated solve of this step (after a rebuild) finds this step's rate in
     // dlnh_dt already: the change is taken from the previous step's rate
     const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
-    dlnh_dt2[i] = (rate - previous) / update->dt;
+    dlnh_dt2[i]           = (rate - previous) / update->dt;
   }
   dlnh_dt[i] = rate;
   return s;
@@ -665,16 +680,16 @@ template <SPHDI::KernelType T, bool TC92>
 double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
 {
   const SPHDI::Viscosity &visc = pair->viscosity();
-  const bool need_balsara = visc.active() && visc.balsara;
+  const bool need_balsara      = visc.active() && visc.balsara;
   // div v and curl v for the Balsara factor and the time-dependent alpha
   const bool need_switch = need_balsara || visc.time_dependent();
   const bool need_vsig = want_signal_velocity != 0 || visc.evolution == SPHDI::AlphaEvolution::CD10;
-  const double beta = pair->viscosity().beta;
-  double **x = atom->x;
-  double **vest = atom->vest;
-  const double hh = h[i];
-  const double hinv = 1.0 / hh;
-  const double gnorm = pair->kernel().sigma() * SPHDI::ipow(hinv, domain->dimension + 1);
+  const double beta    = pair->viscosity().beta;
+  double **x           = atom->x;
+  double **vest        = atom->vest;
+  const double hh      = h[i];
+  const double hinv    = 1.0 / hh;
+  const double gnorm   = pair->kernel().sigma() * SPHDI::ipow(hinv, domain->dimension + 1);
   // comoving run: physical sound speeds and the Hubble flow in the signal velocity
   const SPHDI::ComovingFactors &cf = pair->comoving();
   const double cscale = cf.sound_scale, hubble = cf.hubble_flow;
@@ -684,14 +699,14 @@ double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
   for (int k = 0; k < nc; k++) {
     const double r = cand.r[k];
     if (r * hinv >= Kernel::support || r == 0.0) continue;
-    const int j = cand.index[k];
+    const int j     = cand.index[k];
     const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
     const double dvx = vest[i][0] - vest[j][0], dvy = vest[i][1] - vest[j][1],
-                 dvz = vest[i][2] - vest[j][2];
+                 dvz  = vest[i][2] - vest[j][2];
     const double dvdr = dvx * dx + dvy * dy + dvz * dz;
     const double rinv = 1.0 / r;
-    vsig = std::max(vsig, SPHDI::signal_velocity(ci, cscale * sound_speed[j], beta,
-                                                 (dvdr + hubble * r * r) * rinv));
+    vsig              = std::max(vsig, SPHDI::signal_velocity(ci, cscale * sound_speed[j], beta,
+                                                              (dvdr + hubble * r * r) * rinv));
     // the prediction of h: the time derivative of yt, with the kernel's own dW/dr
     if (predict) dyt += xt_weight[j] * SPHDI::Shape<T>::dw(r * hinv) * rinv * dvdr;
     if (!need_switch) continue;    // only the time step (and h's rate) asked
@@ -702,9 +717,9 @@ double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
     cy += g * (dvz * dx - dvx * dz);
     cz += g * (dvx * dy - dvy * dx);
   }
-  divv[i] = -div / yt[i];
-  curlv[i] = std::sqrt(cx * cx + cy * cy + cz * cz) / yt[i];
-  balsara[i] = need_balsara ? SPHDI::balsara_switch(divv[i], curlv[i], ci, hh) : 1.0;
+  divv[i]            = -div / yt[i];
+  curlv[i]           = std::sqrt(cx * cx + cy * cy + cz * cz) / yt[i];
+  balsara[i]         = need_balsara ? SPHDI::balsara_switch(divv[i], curlv[i], ci, hh) : 1.0;
   signal_velocity[i] = need_vsig ? vsig : 0.0;
   return gnorm * dyt;
 }
@@ -717,7 +732,7 @@ void FixDISPHH::clear_non_gas(int nlocal)
     if (is_gas(i)) continue;
     y[i] = yt[i] = number_density[i] = grad_h_factor[i] = 0.0;
     divv[i] = curlv[i] = signal_velocity[i] = neighbors[i] = 0.0;
-    balsara[i] = 1.0;
+    balsara[i]                                             = 1.0;
   }
 }
 
@@ -730,16 +745,16 @@ void FixDISPHH::clear_non_gas(int nlocal)
 void FixDISPHH::advance_alpha(int nlocal, bool in_setup)
 {
   const SPHDI::Viscosity &visc = pair->viscosity();
-  const GasTest gas = gas_test();
-  const double dt = update->dt;
+  const GasTest gas            = gas_test();
+  const double dt              = update->dt;
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
     if (alpha[i] == ALPHA_UNSET)    // new: no div v of a step before (cd10) yet
       alpha[i] = visc.initial_alpha();
     else if (!in_setup) {
       const double ddivv_dt = (divv[i] - divv_prev[i]) / dt;
-      alpha[i] = visc.advance(alpha[i], divv[i], curlv[i], ddivv_dt, sound_speed[i],
-                              signal_velocity[i], h[i], dt);
+      alpha[i]              = visc.advance(alpha[i], divv[i], curlv[i], ddivv_dt, sound_speed[i],
+                                           signal_velocity[i], h[i], dt);
     }
     divv_prev[i] = divv[i];
   }
@@ -760,9 +775,9 @@ int FixDISPHH::sums_per_atom() const
    larger one would gather up to the cap). */
 void FixDISPHH::predict_h(int nlocal)
 {
-  const double dt = update->dt;
+  const double dt    = update->dt;
   const double bound = std::log1p(list_margin);
-  const GasTest gas = gas_test();
+  const GasTest gas  = gas_test();
   for (int i = 0; i < nlocal; i++)
     if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
       h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
@@ -774,7 +789,8 @@ void FixDISPHH::compute_sums()
   check_particle_state();
   SolvePass settings;
   settings.velocity_needed = predict || want_signal_velocity ||
-      (pair->viscosity().active() && pair->viscosity().balsara) || pair->viscosity().time_dependent();
+                             (pair->viscosity().active() && pair->viscosity().balsara) ||
+                             pair->viscosity().time_dependent();
   // the setup of a run starts from the h it is given (a run that continues the
   // saved state then repeats its last solve), a minimisation moves no particle
   // along v
@@ -789,7 +805,7 @@ void FixDISPHH::compute_sums()
   int nlocal = 0;
   for (int growth = 0;; growth++) {
     grow_step_arrays();
-    nlocal = atom->nlocal;
+    nlocal         = atom->nlocal;
     const int nall = nlocal + atom->nghost;
     compute_weights(nall);
 
@@ -809,12 +825,12 @@ void FixDISPHH::compute_sums()
         build_list(nlocal, nall);
         settings.max_displacement = 0.0;
       }
-      settings.repeated = growth > 0 || pass > 0;
+      settings.repeated        = growth > 0 || pass > 0;
       const double solve_start = MPI_Wtime();
-      bigint local_sum[NSUM] = {0, 0, 0, 0};
-      double local_max[NMAX] = {0.0, 0.0, 0.0, 0.0, -1.0e300};
-      settings.target = {nngb, tol, hmin, hcap, maxiter};
-      settings.weights = {x_weight, xt_weight};
+      bigint local_sum[NSUM]   = {0, 0, 0, 0};
+      double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
+      settings.target          = {nngb, tol, hmin, hcap, maxiter};
+      settings.weights         = {x_weight, xt_weight};
       ListCandidates source(support_list, atom->x, xt_weight);
       for (int i = 0; i < nlocal; i++) {
         if (!gas(i)) continue;
@@ -912,7 +928,8 @@ void FixDISPHH::count_in_run(RunCount &count, bigint n, Message first_warning)
 {
   if (n <= 0) return;
   if (!count.warned && comm->me == 0)
-    error->warning(FLERR, first_warning() +
+    error->warning(FLERR,
+                   first_warning() +
                        " (further occurrences counted, total reported at the end of the run)");
   count.warned = true;
   count.total += n;
@@ -923,15 +940,16 @@ void FixDISPHH::count_in_run(RunCount &count, bigint n, Message first_warning)
    which underestimates at a free surface: 5 % margin, rounded up) */
 void FixDISPHH::overflow_error(bigint count, double h_needed)
 {
-  const double margin = 1.05;
-  const double digits = std::pow(10.0, std::floor(std::log10(margin * h_needed)) - 2.0);
+  const double margin      = 1.05;
+  const double digits      = std::pow(10.0, std::floor(std::log10(margin * h_needed)) - 2.0);
   const double hmax_needed = std::ceil(margin * h_needed / digits) * digits;
   if (hmax_user == 0.0)    // the limit cannot grow: comm_modify mode multi
-    error->all(FLERR,
-               "Fix disph/h: {} particles need a smoothing length above the limit {:.6g} at step {} "
-               "(the largest about {:.4g}), and with comm_modify mode multi the ghost cutoff "
-               "cannot grow; give hmax >= {:.3g}, or overflow clamp",
-               count, hcap, update->ntimestep, h_needed, hmax_needed);
+    error->all(
+        FLERR,
+        "Fix disph/h: {} particles need a smoothing length above the limit {:.6g} at step {} "
+        "(the largest about {:.4g}), and with comm_modify mode multi the ghost cutoff "
+        "cannot grow; give hmax >= {:.3g}, or overflow clamp",
+        count, hcap, update->ntimestep, h_needed, hmax_needed);
   error->all(FLERR,
              "Fix disph/h: {} particles need a smoothing length above the limit {:.6g} at step {} "
              "(the largest about {:.4g}); give hmax >= {:.3g}, or overflow clamp",
@@ -948,7 +966,7 @@ void FixDISPHH::local_conditioning(int nlocal, double &kappa_max, bigint &above)
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
     const double kappa = y[i] / (number_density[i] * x_weight[i]);
-    kappa_max = std::max(kappa_max, kappa);
+    kappa_max          = std::max(kappa_max, kappa);
     if (kappa > kappamax) above++;
   }
 }
@@ -1003,7 +1021,8 @@ void FixDISPHH::check_time_step(double global_limit)
 void FixDISPHH::post_run()
 {
   save_state();
-  double local[2] = {static_cast<double>(support_list.size()), static_cast<double>(interacting_pairs)};
+  double local[2] = {static_cast<double>(support_list.size()),
+                     static_cast<double>(interacting_pairs)};
   double total[2];
   MPI_Allreduce(local, total, 2, MPI_DOUBLE, MPI_SUM, world);
   bigint builds;    // per rank: the list is rebuilt on every rank together
@@ -1018,8 +1037,10 @@ void FixDISPHH::post_run()
                    solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run,
                    Kernel::support * hcap, limit_growths, immediate_growths);
   if (cfl_violations > 1 && comm->me == 0)
-    error->warning(FLERR, "Fix disph/h: the time step exceeded cflcheck times the Courant limit "
-                          "on {} steps of this run", cfl_violations);
+    error->warning(FLERR,
+                   "Fix disph/h: the time step exceeded cflcheck times the Courant limit "
+                   "on {} steps of this run",
+                   cfl_violations);
   for (const RunCount *count : {&nonconverged_run, &clamped_run, &illconditioned_run})
     if (count->total > 0 && comm->me == 0)
       error->warning(FLERR, "Fix disph/h: {} {} in this run", count->total, count->what);
@@ -1028,15 +1049,24 @@ void FixDISPHH::post_run()
 double FixDISPHH::compute_vector(int n)
 {
   switch (n) {
-    case MEAN_ITERATIONS: return mean_iterations;
-    case NONCONVERGED_RUN: return static_cast<double>(nonconverged_run.total);
-    case H_CAP: return hcap;
-    case LIST_SECONDS: return list_seconds;
-    case SOLVE_SECONDS: return solve_seconds;
-    case CLAMPED_NOW: return static_cast<double>(clamped_now);
-    case CLAMPED_RUN: return static_cast<double>(clamped_run.total);
-    case KAPPA_LARGEST: return kappa_now;
-    case LIST_BUILDS: return static_cast<double>(list_builds);
+    case MEAN_ITERATIONS:
+      return mean_iterations;
+    case NONCONVERGED_RUN:
+      return static_cast<double>(nonconverged_run.total);
+    case H_CAP:
+      return hcap;
+    case LIST_SECONDS:
+      return list_seconds;
+    case SOLVE_SECONDS:
+      return solve_seconds;
+    case CLAMPED_NOW:
+      return static_cast<double>(clamped_now);
+    case CLAMPED_RUN:
+      return static_cast<double>(clamped_run.total);
+    case KAPPA_LARGEST:
+      return kappa_now;
+    case LIST_BUILDS:
+      return static_cast<double>(list_builds);
     case LIST_ENTRIES:
     case INTERACTING_PAIRS: {    // per particle
       const double local = n == LIST_ENTRIES ? static_cast<double>(support_list.size())
@@ -1045,7 +1075,8 @@ double FixDISPHH::compute_vector(int n)
       MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
       return ngas > 0 ? total / ngas : 0.0;
     }
-    default: break;
+    default:
+      break;
   }
   double hlo = hcap, hhi = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
@@ -1075,19 +1106,19 @@ void FixDISPHH::grow_arrays(int nmax)
 // without a saved state and without alpha (the switch's initial value at the next solve)
 void FixDISPHH::set_arrays(int i)
 {
-  h[i] = 0.0;
+  h[i]       = 0.0;
   dlnh_dt[i] = dlnh_dt2[i] = 0.0;
-  alpha[i] = ALPHA_UNSET;
-  divv_prev[i] = 0.0;
-  saved[i][SAVED_FLAG] = 0.0;
+  alpha[i]                 = ALPHA_UNSET;
+  divv_prev[i]             = 0.0;
+  saved[i][SAVED_FLAG]     = 0.0;
 }
 
 void FixDISPHH::copy_arrays(int i, int j, int)
 {
-  h[j] = h[i];
-  dlnh_dt[j] = dlnh_dt[i];
-  dlnh_dt2[j] = dlnh_dt2[i];
-  alpha[j] = alpha[i];
+  h[j]         = h[i];
+  dlnh_dt[j]   = dlnh_dt[i];
+  dlnh_dt2[j]  = dlnh_dt2[i];
+  alpha[j]     = alpha[i];
   divv_prev[j] = divv_prev[i];
   for (int k = 0; k < NSAVED; k++) saved[j][k] = saved[i][k];
 }
@@ -1109,11 +1140,11 @@ int FixDISPHH::pack_exchange(int i, double *buf)
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
 {
-  h[nlocal] = buf[0];
-  dlnh_dt[nlocal] = buf[1];
-  dlnh_dt2[nlocal] = buf[2];
-  alpha[nlocal] = buf[3];
-  divv_prev[nlocal] = buf[4];
+  h[nlocal]                 = buf[0];
+  dlnh_dt[nlocal]           = buf[1];
+  dlnh_dt2[nlocal]          = buf[2];
+  alpha[nlocal]             = buf[3];
+  divv_prev[nlocal]         = buf[4];
   saved[nlocal][SAVED_FLAG] = buf[5];
   if (buf[5] != 1.0) return NEXCHANGE;
   for (int k = 0; k < SAVED_FLAG; k++) saved[nlocal][k] = buf[NEXCHANGE + k];
@@ -1134,15 +1165,15 @@ int FixDISPHH::pack_restart(int i, double *buf)
 void FixDISPHH::unpack_restart(int nlocal, int nth)
 {
   double **extra = atom->extra;
-  int m = 0;
+  int m          = 0;
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
   const int count = static_cast<int>(extra[nlocal][m]);
-  h[nlocal] = extra[nlocal][m + 1];
+  h[nlocal]       = extra[nlocal][m + 1];
   dlnh_dt[nlocal] = dlnh_dt2[nlocal] = 0.0;    // the setup computes them (or takes the saved one)
-  saved[nlocal][SAVED_FLAG] = 0.0;
+  saved[nlocal][SAVED_FLAG]          = 0.0;
   if (count >= 2 + NSAVED)
     for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
-  alpha[nlocal] = count == NRESTART ? extra[nlocal][m + 2 + NSAVED] : ALPHA_UNSET;
+  alpha[nlocal]     = count == NRESTART ? extra[nlocal][m + 2 + NSAVED] : ALPHA_UNSET;
   divv_prev[nlocal] = 0.0;
 }
 
@@ -1180,7 +1211,7 @@ int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
       return m;
     }
     const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
-    const bool with_alpha = pair->viscosity().time_dependent();
+    const bool with_alpha  = pair->viscosity().time_dependent();
     for (int k = 0; k < n; k++) {
       const int j = list_[k];
       if (!gas(j)) continue;
@@ -1192,7 +1223,10 @@ int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
     }
     return m;
   };
-  if (all_gas) return loops([](int) { return true; });
+  if (all_gas)
+    return loops([](int) {
+      return true;
+    });
   return loops(gas_test());
 }
 
@@ -1200,7 +1234,7 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
 {
   // instantiated twice: for group all the test is compiled out
   auto loops = [&](auto gas) {
-    int m = 0;
+    int m          = 0;
     const int last = first + n;
     if (comm_mode == COMM_H) {
       for (int i = first; i < last; i++)
@@ -1211,30 +1245,33 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
       double **vest = atom->vest;
       for (int i = first; i < last; i++) {
         if (!gas(i)) continue;
-        vest[i][0] = buf[m++];
-        vest[i][1] = buf[m++];
-        vest[i][2] = buf[m++];
+        vest[i][0]    = buf[m++];
+        vest[i][1]    = buf[m++];
+        vest[i][2]    = buf[m++];
         atom->esph[i] = buf[m++];
       }
       return;
     }
     const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
-    const bool with_alpha = pair->viscosity().time_dependent();
+    const bool with_alpha  = pair->viscosity().time_dependent();
     for (int i = first; i < last; i++) {
       if (!gas(i)) continue;
-      h[i] = buf[m++];
-      y[i] = buf[m++];
+      h[i]             = buf[m++];
+      y[i]             = buf[m++];
       grad_h_factor[i] = buf[m++];
       if (with_switch) balsara[i] = buf[m++];
       if (with_alpha) alpha[i] = buf[m++];
     }
   };
-  if (all_gas) return loops([](int) { return true; });
+  if (all_gas)
+    return loops([](int) {
+      return true;
+    });
   return loops(gas_test());
 }
 
 double FixDISPHH::memory_usage()
 {
   return static_cast<double>(atom->nmax) * (5 + NSAVED) * sizeof(double) +
-      static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
+         static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
 }

@@ -13,16 +13,16 @@ FixStyle(disph/h,FixDISPHH);
 // clang-format on
 #else
 
-#ifndef SPHDI_FIX_DISPH_H_H
-#define SPHDI_FIX_DISPH_H_H
+#  ifndef SPHDI_FIX_DISPH_H_H
+#    define SPHDI_FIX_DISPH_H_H
 
-#include "atom.h"
-#include "fix.h"
-#include "sphdi_density.h"
-#include "sphdi_kernel.h"
-#include "sphdi_neighbors.h"
+#    include "atom.h"
+#    include "fix.h"
+#    include "sphdi_density.h"
+#    include "sphdi_kernel.h"
+#    include "sphdi_neighbors.h"
 
-#include <vector>
+#    include <vector>
 
 namespace LAMMPS_NS {
 
@@ -45,8 +45,8 @@ class FixDISPHH : public Fix {
   double compute_vector(int) override;
   // the elements of the global vector (f_ID[k + 1] is element k; doc/fix_disph_h.rst)
   enum VectorElement {
-    MEAN_ITERATIONS,      // evaluations of N(h) per particle in the most recent solve
-    NONCONVERGED_RUN,     // solves that did not converge in this run
+    MEAN_ITERATIONS,     // evaluations of N(h) per particle in the most recent solve
+    NONCONVERGED_RUN,    // solves that did not converge in this run
     H_SMALLEST,
     H_LARGEST,
     H_CAP,
@@ -54,10 +54,10 @@ class FixDISPHH : public Fix {
     INTERACTING_PAIRS,    // pairs inside max(2h_i, 2h_j) per particle
     LIST_SECONDS,
     SOLVE_SECONDS,
-    CLAMPED_NOW,          // particles held at hcap in the most recent solve
+    CLAMPED_NOW,    // particles held at hcap in the most recent solve
     CLAMPED_RUN,
-    KAPPA_LARGEST,        // largest 1/(n dV) in the most recent solve
-    LIST_BUILDS,          // builds of the neighbor list in this run
+    KAPPA_LARGEST,    // largest 1/(n dV) in the most recent solve
+    LIST_BUILDS,      // builds of the neighbor list in this run
     VECTOR_LENGTH
   };
 
@@ -87,30 +87,30 @@ class FixDISPHH : public Fix {
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
 
   // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
-  double *h;                   // smoothing length (persistent, migrates, restart)
-  double *dlnh_dt;             // d ln h/dt the constraint gives along the flow at the
-                               // last solve (persistent, migrates; recomputed by the
-                               // setup of every run)
-  double *dlnh_dt2;            // its rate of change between the last two solves (as
-                               // dlnh_dt; a continued run takes it from the saved state)
-  double *alpha;               // alpha_i of a time-dependent viscosity switch
-                               // (persistent, migrates, restart; ALPHA_UNSET until
-                               // the first solve; also on ghosts)
-  double *divv_prev;           // div v of the last solve (persistent, migrates;
-                               // recomputed by the setup of every run)
+  double *h;            // smoothing length (persistent, migrates, restart)
+  double *dlnh_dt;      // d ln h/dt the constraint gives along the flow at the
+                        // last solve (persistent, migrates; recomputed by the
+                        // setup of every run)
+  double *dlnh_dt2;     // its rate of change between the last two solves (as
+                        // dlnh_dt; a continued run takes it from the saved state)
+  double *alpha;        // alpha_i of a time-dependent viscosity switch
+                        // (persistent, migrates, restart; ALPHA_UNSET until
+                        // the first solve; also on ghosts)
+  double *divv_prev;    // div v of the last solve (persistent, migrates;
+                        // recomputed by the setup of every run)
   static constexpr double ALPHA_UNSET = -1.0;
-  double *y;                   // y_i = sum_j x_j W_ij(h_i): rho (ssph) or P (disph)
-  double *grad_h_factor;       // A_i
-  double *balsara;             // Balsara switch B_i (only with switch balsara)
-  double *yt;                  // yt_i = sum_j xt_j W_ij(h_i): rho (ssph) or n (disph)
-  double *number_density;      // n_i = sum_j W_ij(h_i)
-  double *divv, *curlv;        // SPH estimates of div v and |curl v|
-  double *signal_velocity;     // max_j v_sig,ij (only if requested)
-  double *neighbors;           // number of other particles inside 2 h_i
-  double *x_weight;            // x_j of the sums (owned and ghost atoms)
-  double *xt_weight;           // xt_j of the sums (owned and ghost atoms)
-  double *sound_speed;         // c_j (owned and ghost atoms)
-  double *list_radius;         // radius each atom had at the last list build
+  double *y;                  // y_i = sum_j x_j W_ij(h_i): rho (ssph) or P (disph)
+  double *grad_h_factor;      // A_i
+  double *balsara;            // Balsara switch B_i (only with switch balsara)
+  double *yt;                 // yt_i = sum_j xt_j W_ij(h_i): rho (ssph) or n (disph)
+  double *number_density;     // n_i = sum_j W_ij(h_i)
+  double *divv, *curlv;       // SPH estimates of div v and |curl v|
+  double *signal_velocity;    // max_j v_sig,ij (only if requested)
+  double *neighbors;          // number of other particles inside 2 h_i
+  double *x_weight;           // x_j of the sums (owned and ghost atoms)
+  double *xt_weight;          // xt_j of the sums (owned and ghost atoms)
+  double *sound_speed;        // c_j (owned and ghost atoms)
+  double *list_radius;        // radius each atom had at the last list build
 
   // the state of the last step, written to restart files and kept between runs: a
   // run that starts from it unchanged evaluates its first forces with what the
@@ -118,8 +118,16 @@ class FixDISPHH : public Fix {
   // sets vest = v at a setup) and the half-step esph of fix sph, so it continues
   // that run to round-off. Per atom: unwrapped x, v, esph, vest, the esph of the
   // force evaluation, dlnh_dt2 (the setup recomputes dlnh_dt) and a flag
-  enum { SAVED_X = 0, SAVED_V = 3, SAVED_E = 6, SAVED_VEST = 7, SAVED_EFORCE = 10,
-         SAVED_DLNH_DT2 = 11, SAVED_FLAG = 12, NSAVED = 13 };
+  enum {
+    SAVED_X        = 0,
+    SAVED_V        = 3,
+    SAVED_E        = 6,
+    SAVED_VEST     = 7,
+    SAVED_EFORCE   = 10,
+    SAVED_DLNH_DT2 = 11,
+    SAVED_FLAG     = 12,
+    NSAVED         = 13
+  };
   // values per atom in an exchange (before the saved state) and in a restart file
   enum { NEXCHANGE = 6, NRESTART = 3 + NSAVED };
   double **saved;
@@ -144,34 +152,34 @@ class FixDISPHH : public Fix {
   void count_interacting(bigint n) { interacting_pairs = n; }
 
  private:
-  double nngb;          // target neighbor measure NNGB
-  double tol;           // relative tolerance on the neighbor measure
+  double nngb;    // target neighbor measure NNGB
+  double tol;     // relative tolerance on the neighbor measure
   double hmin, hmax_user, hgrow;
   int maxiter;
-  bool predict = true;  // start the solve from h predicted along the flow (predict_h)
-  double maxfail;       // fraction of non-converged solves that stops the run
-  double cflcheck;      // warn when dt > cflcheck x the Courant limit (0: no check)
+  bool predict = true;    // start the solve from h predicted along the flow (predict_h)
+  double maxfail;         // fraction of non-converged solves that stops the run
+  double cflcheck;        // warn when dt > cflcheck x the Courant limit (0: no check)
   bigint cfl_violations = 0;
-  bool overflow_clamp = false;    // a particle that needs h > hcap keeps hcap (else: error)
-  double kappamax = 100.0;        // warn when a DISPH 1/(n dV) exceeds it
-  double hcap;          // largest h the ghost atoms cover now (support 2 hcap)
-  double hperiodic = 0.0;    // largest hcap a periodic box allows (0: no periodic dimension)
-  double user_cutghost = 0.0;    // comm_modify cutoff of the user, restored at the next run
-  double cutghost_set = -1.0;    // the communication cutoff this fix set last
-  double hmax_now = 0.0;         // largest h of the most recent solve
-  bigint limit_growths = 0;      // ghost-cutoff growths in this run
-  bigint immediate_growths = 0;  // of which needed a reneighbor inside a force evaluation
-  bigint list_builds = 0;        // builds of the support list in this run
-  double iterations_run = 0.0;   // sum over the run's solves of the mean iterations
-  bigint solves_run = 0;         // solves in this run
+  bool overflow_clamp   = false;    // a particle that needs h > hcap keeps hcap (else: error)
+  double kappamax       = 100.0;    // warn when a DISPH 1/(n dV) exceeds it
+  double hcap;                      // largest h the ghost atoms cover now (support 2 hcap)
+  double hperiodic     = 0.0;       // largest hcap a periodic box allows (0: no periodic dimension)
+  double user_cutghost = 0.0;       // comm_modify cutoff of the user, restored at the next run
+  double cutghost_set  = -1.0;      // the communication cutoff this fix set last
+  double hmax_now      = 0.0;       // largest h of the most recent solve
+  bigint limit_growths = 0;         // ghost-cutoff growths in this run
+  bigint immediate_growths = 0;     // of which needed a reneighbor inside a force evaluation
+  bigint list_builds       = 0;     // builds of the support list in this run
+  double iterations_run    = 0.0;    // sum over the run's solves of the mean iterations
+  bigint solves_run        = 0;      // solves in this run
   int want_signal_velocity;
   int comm_mode;
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
-  int nmax_step;        // allocated length of the per-step arrays
-  bool all_gas;         // group all: no atom is filtered out
-  bigint ngas = 0;      // atoms in the group, counted at init
+  int nmax_step;      // allocated length of the per-step arrays
+  bool all_gas;       // group all: no atom is filtered out
+  bigint ngas = 0;    // atoms in the group, counted at init
   const int *gas_mask() const { return all_gas ? nullptr : atom->mask; }
   void check_gas_types();
   void clear_non_gas(int nlocal);
@@ -179,9 +187,9 @@ class FixDISPHH : public Fix {
   // the variable-support neighbor list, rebuilt when LAMMPS reneighbors or when it
   // may miss a pair (the particles moved, the supports grew: list_expired)
   SPHDI::SupportNeighborList support_list;
-  bigint list_ncalls;        // neighbor->ncalls at the last rebuild
-  double list_margin;        // the list radius at a build: 2h (1 + list_margin)
-  bigint interacting_pairs;  // pairs inside max(2h_i, 2h_j) at the last force pass
+  bigint list_ncalls;              // neighbor->ncalls at the last rebuild
+  double list_margin;              // the list radius at a build: 2h (1 + list_margin)
+  bigint interacting_pairs;        // pairs inside max(2h_i, 2h_j) at the last force pass
   SPHDI::Candidates candidates;    // of the particle being solved (a buffer kept between them)
 
   // a condition counted over a run: warned once at its first occurrence, the
@@ -189,10 +197,10 @@ class FixDISPHH : public Fix {
   struct RunCount {
     const char *what;    // "<total> <what> in this run"
     bigint total = 0;
-    bool warned = false;
+    bool warned  = false;
     void reset()
     {
-      total = 0;
+      total  = 0;
       warned = false;
     }
   };
@@ -202,8 +210,8 @@ class FixDISPHH : public Fix {
   RunCount nonconverged_run{"particle smoothing-length solves did not converge"};
   RunCount clamped_run{"particle-steps were held at the smoothing-length limit (overflow clamp)"};
   RunCount illconditioned_run{"particle-steps had a DISPH 1/(n dV) above kappamax"};
-  bigint clamped_now = 0;       // particles held at hcap in the most recent solve
-  double kappa_now = 0.0;       // largest 1/(n dV) of the most recent solve
+  bigint clamped_now = 0;      // particles held at hcap in the most recent solve
+  double kappa_now   = 0.0;    // largest 1/(n dV) of the most recent solve
   double mean_iterations;
   double list_seconds, solve_seconds;    // time spent building the list and solving, this run
 
@@ -227,10 +235,10 @@ class FixDISPHH : public Fix {
   struct SolvePass {
     SPHDI::SmoothingTarget target;
     SPHDI::SumWeights weights;
-    bool velocity_needed;    // div v, curl v, the signal velocity or the rate of h
-    bool in_setup;           // the solve of a setup or a minimisation: no prediction
-    double max_displacement = 0.0;    // of any atom since the list was built
-    bool repeated = false;            // this step's particles were solved before
+    bool velocity_needed;               // div v, curl v, the signal velocity or the rate of h
+    bool in_setup;                      // the solve of a setup or a minimisation: no prediction
+    double max_displacement = 0.0;      // of any atom since the list was built
+    bool repeated           = false;    // this step's particles were solved before
   };
   bool list_expired(int nlocal, double &max_displacement) const;
   double list_complete_radius(int i, double max_displacement) const;
@@ -249,5 +257,5 @@ class FixDISPHH : public Fix {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

@@ -75,7 +75,9 @@ const SPHDI::ComovingFactors PairDISPH::static_factors{};
 
 PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
-    energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr), cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
+    energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr),
+    cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr),
+    hinvw(nullptr), gnormw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -84,9 +86,9 @@ PairDISPH::PairDISPH(LAMMPS *lmp) :
     lmp->citeme->add(cite_saitoh_makino_2013);
     lmp->citeme->add(cite_hopkins_2013);
   }
-  restartinfo = 1;
+  restartinfo   = 1;
   single_enable = 0;
-  one_coeff = 0;
+  one_coeff     = 0;
   // pairs with ghosts are evaluated on both sides and ghosts get no force, so the
   // virial is tallied pair by pair, not from f.r
   no_virial_fdotr_compute = 1;
@@ -111,9 +113,9 @@ void PairDISPH::particle_terms(int nall)
 {
   if (nall > nmax) {
     nmax = atom->nmax;
-        memory->destroy(qw);
+    memory->destroy(qw);
     memory->destroy(rhow);
-      memory->destroy(hinvw);
+    memory->destroy(hinvw);
     memory->destroy(gnormw);
     memory->create(hinvw, nmax, "pair:disph:hinv");
     memory->create(gnormw, nmax, "pair:disph:gnorm");
@@ -121,12 +123,12 @@ void PairDISPH::particle_terms(int nall)
     memory->create(rhow, nmax, "pair:disph:rho");
   }
   const double *esph = atom->esph;
-  const int *type = atom->type;
-  const double *y = fix_h->y;
-  const double *h = fix_h->h;
+  const int *type    = atom->type;
+  const double *y    = fix_h->y;
+  const double *h    = fix_h->h;
   // instantiated twice: for an all-gas run the test is compiled out
   const FixDISPHH::GasTest gas_of = fix_h->gas_test();
-  const bool conduct = conduction_.active();
+  const bool conduct              = conduction_.active();
   if (conduct && static_cast<int>(cond_u.size()) < nall) {
     cond_u.assign(nmax > nall ? nmax : nall, 0.0);
     cond_p.assign(cond_u.size(), 0.0);
@@ -143,17 +145,20 @@ void PairDISPH::particle_terms(int nall)
       const double g = gamma[type[i]];
       const double x = fix_h->x_weight[i];
       const double p = scheme_.pressure(y[i], m, esph[i], g);
-      hinvw[i] = 1.0 / h[i];
-      gnormw[i] = kernel_->sigma() * SPHDI::ipow(hinvw[i], dim + 1);
-      qw[i] = (x / y[i]) * (p / y[i]);    // x P / y^2 without under/overflow of y^2
-      rhow[i] = scheme_.mass_density(y[i], m, esph[i], g);
+      hinvw[i]       = 1.0 / h[i];
+      gnormw[i]      = kernel_->sigma() * SPHDI::ipow(hinvw[i], dim + 1);
+      qw[i]          = (x / y[i]) * (p / y[i]);    // x P / y^2 without under/overflow of y^2
+      rhow[i]        = scheme_.mass_density(y[i], m, esph[i], g);
       if (conduct) {
         cond_u[i] = esph[i] / m;
         cond_p[i] = p;
       }
     }
   };
-  if (!gas_of.mask) return loop([](int) { return true; });
+  if (!gas_of.mask)
+    return loop([](int) {
+      return true;
+    });
   return loop(gas_of);
 }
 
@@ -163,27 +168,27 @@ void PairDISPH::particle_terms(int nall)
    step) is a template argument, so the loop of the other steps holds no call. */
 template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDISPH::pair_loop()
 {
-  double **x = atom->x;
-  double **f = atom->f;
-  double **vest = atom->vest;
-  double *desph = atom->desph;
-  const int nlocal = atom->nlocal;
-  const double *xw = fix_h->x_weight;
-  const double *xtw = fix_h->xt_weight;
-  const double *h = fix_h->h;
-  const double *gradh = fix_h->grad_h_factor;
+  double **x            = atom->x;
+  double **f            = atom->f;
+  double **vest         = atom->vest;
+  double *desph         = atom->desph;
+  const int nlocal      = atom->nlocal;
+  const double *xw      = fix_h->x_weight;
+  const double *xtw     = fix_h->xt_weight;
+  const double *h       = fix_h->h;
+  const double *gradh   = fix_h->grad_h_factor;
   const double *bswitch = fix_h->balsara;
-  const double *alpha = fix_h->alpha;    // alpha_i of a time-dependent switch
-  const double *cs = fix_h->sound_speed;
-  const bool visc = viscosity_.active();
-  const bool conduct = conduction_.active();
+  const double *alpha   = fix_h->alpha;    // alpha_i of a time-dependent switch
+  const double *cs      = fix_h->sound_speed;
+  const bool visc       = viscosity_.active();
+  const bool conduct    = conduction_.active();
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
-  const double pi_scale = units_.specific_energy(1.0);
-  const double rate_scale = units_.esph_rate_for_fix_sph(1.0);
+  const double pi_scale                   = units_.specific_energy(1.0);
+  const double rate_scale                 = units_.esph_rate_for_fix_sph(1.0);
   const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
-  const SPHDI::ComovingFactors cf = comoving();
-  bigint interacting = 0;
+  const SPHDI::ComovingFactors cf         = comoving();
+  bigint interacting                      = 0;
 
   for (int i = 0; i < nlocal; i++) {
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
@@ -194,34 +199,34 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
     // vest[i] in registers: the stores to f and desph below could alias it otherwise
     const double vxi = vest[i][0], vyi = vest[i][1], vzi = vest[i][2];
     const int *jlist = neigh.neighbors(i);
-    const int jnum = neigh.count(i);
+    const int jnum   = neigh.count(i);
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
       if (j < i) continue;    // an owned pair seen from its other member
-      const double delx = xi - x[j][0];
-      const double dely = yi - x[j][1];
-      const double delz = zi - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double delx   = xi - x[j][0];
+      const double dely   = yi - x[j][1];
+      const double delz   = zi - x[j][2];
+      const double rsq    = delx * delx + dely * dely + delz * delz;
       const double supp_j = Kernel::support * h[j];
-      const double supp = supp_i > supp_j ? supp_i : supp_j;
+      const double supp   = supp_i > supp_j ? supp_i : supp_j;
       if (rsq >= supp * supp || rsq == 0.0) continue;
       interacting += j < nlocal ? 2 : 1;
 
-      const double r = std::sqrt(rsq);
+      const double r    = std::sqrt(rsq);
       const double rinv = 1.0 / r;
-      const double gi = r < supp_i ? gnorm_i * SPHDI::gradient_shape<T, TC92>(r * hinv_i) : 0.0;
+      const double gi   = r < supp_i ? gnorm_i * SPHDI::gradient_shape<T, TC92>(r * hinv_i) : 0.0;
       const double gj = r < supp_j ? gnormw[j] * SPHDI::gradient_shape<T, TC92>(r * hinvw[j]) : 0.0;
       const double cij = qi * (xw[j] - xtw[j] * Ai);
       const double cji = qw[j] * (xwi - xti * gradh[j]);
 
-      const double dvx = vxi - vest[j][0];
-      const double dvy = vyi - vest[j][1];
-      const double dvz = vzi - vest[j][2];
+      const double dvx  = vxi - vest[j][0];
+      const double dvy  = vyi - vest[j][1];
+      const double dvz  = vzi - vest[j][2];
       const double dvdr = dvx * delx + dvy * dely + dvz * delz;
 
-      double fpair = -(cij * gi + cji * gj) * rinv;
+      double fpair    = -(cij * gi + cji * gj) * rinv;
       double dei_pair = cij * gi * rinv * dvdr;
       double dej_pair = cji * gj * rinv * dvdr;
       if constexpr (COSMO) fpair *= cf.pressure_force;
@@ -231,7 +236,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
 
       if (visc && dvdr_visc < 0.0) {
         const double alpha_ij = viscosity_.pair_alpha(alpha[i], alpha[j], bswitch[i], bswitch[j]);
-        const double mj = mass_of(j);
+        const double mj       = mass_of(j);
         double ci = cs[i], cj = cs[j];
         if constexpr (COSMO) {
           ci *= cf.sound_scale;
@@ -241,7 +246,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
             pi_scale * viscosity_.pi_ij(ci, cj, dvdr_visc * rinv, rhow[i], rhow[j], alpha_ij);
         const double gbar = 0.5 * (gi + gj);
         const double mmpg = mi * mj * pi_ij * gbar * rinv;
-        double heat = 0.5 * mmpg * dvdr_visc;
+        double heat       = 0.5 * mmpg * dvdr_visc;
         if constexpr (COSMO) {
           fpair -= mmpg * cf.viscous_force;
           heat *= cf.viscous_heat;
@@ -252,8 +257,8 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
         dej_pair += heat;
       }
       if (conduct) {
-        const double vsig_u = conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j],
-                                                       dvdr * rinv, units_);
+        const double vsig_u =
+            conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j], dvdr * rinv, units_);
         const double rate = conduction_.pair_rate(mi, mass_of(j), cond_u[i], cond_u[j], rhow[i],
                                                   rhow[j], vsig_u, -0.5 * (gi + gj));
         dei_pair += rate;
@@ -273,7 +278,8 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       if constexpr (EVFLAG) ev_tally(i, j, nlocal, 0, 0.0, 0.0, fpair, delx, dely, delz);
     }
     if (!std::isfinite(fxi + fyi + fzi + dei))
-      error->one(FLERR, "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
+      error->one(FLERR,
+                 "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
                  atom->tag[i], update->ntimestep);
     f[i][0] += fxi;
     f[i][1] += fyi;
@@ -291,21 +297,25 @@ void PairDISPH::compute(int eflag, int vflag)
 
   // the pair loop is instantiated per kernel and gradient, so the kernel shape
   // is inlined in the innermost loop
-  const bool cosmo = comoving_ && comoving_->active;
+  const bool cosmo   = comoving_ && comoving_->active;
   bigint interacting = SPHDI::with_kernel_type(kernel_->type(), [&](auto kernel_type) {
     constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
     if (cosmo) {
       if (evflag)
-        return kernel_->tc92() ? pair_loop<T, true, true, true>() : pair_loop<T, false, true, true>();
-      return kernel_->tc92() ? pair_loop<T, true, false, true>() : pair_loop<T, false, false, true>();
+        return kernel_->tc92() ? pair_loop<T, true, true, true>()
+                               : pair_loop<T, false, true, true>();
+      return kernel_->tc92() ? pair_loop<T, true, false, true>()
+                             : pair_loop<T, false, false, true>();
     }
     if (evflag)
-      return kernel_->tc92() ? pair_loop<T, true, true, false>() : pair_loop<T, false, true, false>();
-    return kernel_->tc92() ? pair_loop<T, true, false, false>() : pair_loop<T, false, false, false>();
+      return kernel_->tc92() ? pair_loop<T, true, true, false>()
+                             : pair_loop<T, false, true, false>();
+    return kernel_->tc92() ? pair_loop<T, true, false, false>()
+                           : pair_loop<T, false, false, false>();
   });
   fix_h->count_interacting(interacting);
 
-  double *esph = atom->esph;
+  double *esph  = atom->esph;
   double *desph = atom->desph;
   // energy fixed: this style's energy rates are not applied, esph stays as it is
   if (energy_fixed)
@@ -329,7 +339,7 @@ void PairDISPH::compute(int eflag, int vflag)
 
 void PairDISPH::allocate()
 {
-  allocated = 1;
+  allocated   = 1;
   const int n = atom->ntypes + 1;
   memory->create(setflag, n, n, "pair:setflag");
   memory->create(cutsq, n, n, "pair:cutsq");
@@ -347,7 +357,7 @@ namespace {
 bool is_settings_keyword(const std::string &word)
 {
   return word == "kernel" || word == "gradient" || word == "viscosity" || word == "exponent" ||
-      word == "switch" || word == "energy" || word == "conduction";
+         word == "switch" || word == "energy" || word == "conduction";
 }
 }    // namespace
 
@@ -355,7 +365,7 @@ void PairDISPH::settings(int narg, char **arg)
 {
   // the formulation word is optional (default disph): inside pair_style hybrid the
   // word "disph" would start a new sub-style, so there DISPH is written without it
-  int iarg = 0;
+  int iarg            = 0;
   scheme_.formulation = Formulation::DISPH;
   if (narg >= 1 && !is_settings_keyword(arg[0])) {
     try {
@@ -366,16 +376,16 @@ void PairDISPH::settings(int narg, char **arg)
     }
     iarg = 1;
   }
-  kernel_type = KernelType::CUBIC;
+  kernel_type        = KernelType::CUBIC;
   int gradient_given = 0;
-  gradient_tc92 = 1;
-  viscosity_ = SPHDI::Viscosity();
+  gradient_tc92      = 1;
+  viscosity_         = SPHDI::Viscosity();
   viscosity_.balsara = false;
-  scheme_.exponent = 1.0;
-  exponent_contrast = 0.0;
-  exponent_resolved = false;
-  energy_fixed = 0;
-  conduction_ = SPHDI::Conduction();
+  scheme_.exponent   = 1.0;
+  exponent_contrast  = 0.0;
+  exponent_resolved  = false;
+  energy_fixed       = 0;
+  conduction_        = SPHDI::Conduction();
 
   auto need = [&](int n, const char *kw) {
     if (iarg + n >= narg)
@@ -408,7 +418,7 @@ void PairDISPH::settings(int narg, char **arg)
     } else if (kw == "viscosity") {
       need(2, "viscosity");
       viscosity_.alpha = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
-      viscosity_.beta = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
+      viscosity_.beta  = utils::numeric(FLERR, arg[iarg + 2], false, lmp);
       if (viscosity_.alpha < 0.0 || viscosity_.beta < 0.0)
         error->all(FLERR, "Pair style disph: viscosity ALPHA BETA must be >= 0, got {} {}",
                    arg[iarg + 1], arg[iarg + 2]);
@@ -427,7 +437,7 @@ void PairDISPH::settings(int narg, char **arg)
         iarg += 3;
         continue;
       }
-      scheme_.exponent = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
+      scheme_.exponent  = utils::numeric(FLERR, arg[iarg + 1], false, lmp);
       exponent_contrast = 0.0;
       if (!(scheme_.exponent > 0.0 && scheme_.exponent <= 1.0))
         error->all(FLERR, "Pair style disph: exponent must be in (0,1], got {}", arg[iarg + 1]);
@@ -465,8 +475,7 @@ void PairDISPH::settings(int narg, char **arg)
   }
   if (kernel_type != KernelType::CUBIC) {
     if (gradient_given && gradient_tc92)
-      error->all(FLERR,
-                 "Pair style disph: gradient tc92 is defined for kernel cubic only, not {}",
+      error->all(FLERR, "Pair style disph: gradient tc92 is defined for kernel cubic only, not {}",
                  Kernel::name(kernel_type));
     gradient_tc92 = 0;
   }
@@ -576,8 +585,7 @@ void PairDISPH::coeff(int narg, char **arg)
     g = utils::numeric(FLERR, arg[2], false, lmp);
   else
     g = read_gamma_file(arg[2]);
-  if (!(g > 1.0))
-    error->all(FLERR, "Pair coeff for disph: gamma must be > 1, got {}", arg[2]);
+  if (!(g > 1.0)) error->all(FLERR, "Pair coeff for disph: gamma must be > 1, got {}", arg[2]);
   set_gamma(ilo, ihi, g);
   for (int i = ilo; i <= ihi; i++)
     for (int j = ilo; j <= ihi; j++) setflag[i][j] = 1;
@@ -593,8 +601,9 @@ void PairDISPH::init_style()
                fixes.size());
   fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
   if (viscosity_.time_dependent() && !modify->get_fix_by_style("^disph/cosmo$").empty())
-    error->all(FLERR, "Pair style disph: switch {} is not available with fix disph/cosmo (its "
-                      "div v would miss the Hubble flow)",
+    error->all(FLERR,
+               "Pair style disph: switch {} is not available with fix disph/cosmo (its "
+               "div v would miss the Hubble flow)",
                viscosity_.evolution == SPHDI::AlphaEvolution::MM97 ? "mm97" : "cd10");
   units_ = SPHDI::Units{force->mvv2e, force->ftm2v};
   if (!units_.consistent())
@@ -606,7 +615,7 @@ void PairDISPH::init_style()
   // a comoving run: the fix's factors (it fills them in its own init, after this)
   comoving_ = nullptr;
   for (auto *fix : modify->get_fix_by_style("^disph/cosmo$")) {
-    int dim = -1;
+    int dim   = -1;
     comoving_ = static_cast<const SPHDI::ComovingFactors *>(fix->extract("comoving_factors", dim));
   }
   // the a-factors of the conduction term (comoving u, P and rho, peculiar velocities)
@@ -635,8 +644,8 @@ void PairDISPH::resolve_exponent()
   for (int i = 0; i < atom->nlocal; i++) {
     if (!is_gas_type(type[i])) continue;
     const double e = (gamma[type[i]] - 1.0) * atom->esph[i];
-    lo = e < lo ? e : lo;
-    hi = e > hi ? e : hi;
+    lo             = e < lo ? e : lo;
+    hi             = e > hi ? e : hi;
   }
   double range[2] = {-lo, hi};
   MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MAX, world);
@@ -644,7 +653,7 @@ void PairDISPH::resolve_exponent()
   hi = range[1];
   // no gas yet, or an energy <= 0 (fix disph/h stops the run on it): decide later
   if (!(lo > 0.0) || !std::isfinite(hi)) return;
-  scheme_.exponent = SPHDI::Scheme::exponent_for_contrast(hi / lo, exponent_contrast);
+  scheme_.exponent  = SPHDI::Scheme::exponent_for_contrast(hi / lo, exponent_contrast);
   exponent_resolved = true;
   if (comm->me == 0)
     utils::logmesg(lmp,
@@ -653,10 +662,10 @@ void PairDISPH::resolve_exponent()
                    exponent_contrast, hi / lo, scheme_.exponent);
 }
 
-/* At the start of a run: every gas atom (of fix disph/h's group) must be in a fix that integrates esph from
-   desph (sphdi_integrators.h), or its thermal energy stays frozen while the
-   pressure forces do work (fix nve in place of fix sph); an atom integrated by two
-   fixes (fix sph + fix nve, or two energy integrators) is warned about once. */
+/* At the start of a run: every gas atom (of fix disph/h's group) must be in a fix that integrates
+   esph from desph (sphdi_integrators.h), or its thermal energy stays frozen while the pressure
+   forces do work (fix nve in place of fix sph); an atom integrated by two fixes (fix sph + fix nve,
+   or two energy integrators) is warned about once. */
 void PairDISPH::check_time_integration()
 {
   std::vector<Fix *> energy_fixes, motion_fixes;
@@ -681,7 +690,8 @@ void PairDISPH::check_time_integration()
   MPI_Allreduce(local, count, 4, MPI_LMP_BIGINT, MPI_SUM, world);
   auto names = [](const std::vector<Fix *> &fixes) {
     std::string out;
-    for (Fix *f : fixes) out += fmt::format("{}fix {} {}", out.empty() ? "" : ", ", f->id, f->style);
+    for (Fix *f : fixes)
+      out += fmt::format("{}fix {} {}", out.empty() ? "" : ", ", f->id, f->style);
     return out.empty() ? std::string("none") : out;
   };
   if (count[0] > 0)
@@ -691,18 +701,22 @@ void PairDISPH::check_time_integration()
                "forces do work: use fix sph (fix sph/stationary for particles held in place), or, "
                "to hold esph constant on purpose, fix sph with pair_style disph ... energy fixed{}",
                count[0], count[3], SPHDI::energy_integrator_names(), names(motion_fixes),
-               count[3] < atom->natoms ? fmt::format(" (the atoms counted are the gas, group {} of fix "
-                                                     "disph/h)", group->names[fix_h->igroup])
-                                       : std::string());
+               count[3] < atom->natoms
+                   ? fmt::format(" (the atoms counted are the gas, group {} of fix "
+                                 "disph/h)",
+                                 group->names[fix_h->igroup])
+                   : std::string());
   std::string warning;
   if (count[1] > 0)
-    warning = fmt::format("{} atoms have their internal energy esph integrated by more than one fix "
-                          "({}): esph advances more than once per step",
-                          count[1], names(energy_fixes));
+    warning =
+        fmt::format("{} atoms have their internal energy esph integrated by more than one fix "
+                    "({}): esph advances more than once per step",
+                    count[1], names(energy_fixes));
   if (count[2] > 0)
-    warning += fmt::format("{}{} atoms are time integrated by more than one fix ({}): their positions "
-                           "and velocities advance more than once per step",
-                           warning.empty() ? "" : "; ", count[2], names(motion_fixes));
+    warning +=
+        fmt::format("{}{} atoms are time integrated by more than one fix ({}): their positions "
+                    "and velocities advance more than once per step",
+                    warning.empty() ? "" : "; ", count[2], names(motion_fixes));
   if (!warning.empty() && warning != double_integration_warned && comm->me == 0)
     error->warning(FLERR, "Pair style disph: " + warning);
   double_integration_warned = warning;
@@ -720,8 +734,8 @@ void PairDISPH::write_restart_settings(FILE *fp)
   // flags[3]: the Balsara factor (bit 0) and the alpha evolution (bits 1-): files of
   // earlier versions hold 0 or 1 there and no switch parameters
   const int evolution = static_cast<int>(viscosity_.evolution);
-  int flags[5] = {static_cast<int>(scheme_.formulation), static_cast<int>(kernel_type),
-                  gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1), energy_fixed};
+  int flags[5]        = {static_cast<int>(scheme_.formulation), static_cast<int>(kernel_type),
+                         gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1), energy_fixed};
   fwrite(flags, sizeof(int), 5, fp);
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
@@ -755,15 +769,15 @@ void PairDISPH::read_restart_settings(FILE *fp)
   MPI_Bcast(&signal, 1, MPI_INT, 0, world);
   conduction_.signal = static_cast<SPHDI::ConductionSignal>(signal);
   MPI_Bcast(params, 3, MPI_DOUBLE, 0, world);
-  scheme_.formulation = static_cast<Formulation>(flags[0]);
-  kernel_type = static_cast<KernelType>(flags[1]);
-  gradient_tc92 = flags[2];
-  viscosity_.balsara = (flags[3] & 1) != 0;
+  scheme_.formulation  = static_cast<Formulation>(flags[0]);
+  kernel_type          = static_cast<KernelType>(flags[1]);
+  gradient_tc92        = flags[2];
+  viscosity_.balsara   = (flags[3] & 1) != 0;
   viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(flags[3] >> 1);
   viscosity_.alpha_min = params[0];
   viscosity_.alpha_max = params[1];
-  viscosity_.decay = params[2];
-  energy_fixed = flags[4];
+  viscosity_.decay     = params[2];
+  energy_fixed         = flags[4];
 }
 
 void PairDISPH::write_restart(FILE *fp)
@@ -776,7 +790,8 @@ void PairDISPH::read_restart(FILE *fp)
 {
   read_restart_settings(fp);
   allocate();
-  if (comm->me == 0) utils::sfread(FLERR, &gamma[1], sizeof(double), atom->ntypes, fp, nullptr, error);
+  if (comm->me == 0)
+    utils::sfread(FLERR, &gamma[1], sizeof(double), atom->ntypes, fp, nullptr, error);
   MPI_Bcast(&gamma[1], atom->ntypes, MPI_DOUBLE, 0, world);
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = 1; j <= atom->ntypes; j++) setflag[i][j] = 1;
@@ -794,5 +809,5 @@ void *PairDISPH::extract(const char *name, int &dim)
 double PairDISPH::memory_usage()
 {
   return Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
-      (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
+         (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
 }

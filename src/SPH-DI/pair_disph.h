@@ -8,21 +8,21 @@ PairStyle(disph,PairDISPH);
 // clang-format on
 #else
 
-#ifndef SPHDI_PAIR_DISPH_H
-#define SPHDI_PAIR_DISPH_H
+#  ifndef SPHDI_PAIR_DISPH_H
+#    define SPHDI_PAIR_DISPH_H
 
-#include "atom.h"
-#include "pair.h"
-#include "sphdi_conduction.h"
-#include "sphdi_cosmology.h"
-#include "sphdi_formulation.h"
-#include "sphdi_kernel.h"
-#include "sphdi_units.h"
-#include "sphdi_viscosity.h"
+#    include "atom.h"
+#    include "pair.h"
+#    include "sphdi_conduction.h"
+#    include "sphdi_cosmology.h"
+#    include "sphdi_formulation.h"
+#    include "sphdi_kernel.h"
+#    include "sphdi_units.h"
+#    include "sphdi_viscosity.h"
 
-#include <memory>
-#include <string>
-#include <vector>
+#    include <memory>
+#    include <string>
+#    include <vector>
 
 namespace LAMMPS_NS {
 
@@ -65,11 +65,11 @@ class PairDISPH : public Pair {
   SPHDI::KernelType kernel_type;
   int gradient_tc92;    // 1 = Thomas & Couchman gradient (cubic only)
   SPHDI::Viscosity viscosity_;
-  SPHDI::Conduction conduction_;    // artificial conduction of u (off by default)
-  SPHDI::Units units_;     // of the unit style, set at init
-  int energy_fixed;        // 1 = energy fixed: desph = 0, esph stays constant
-  double exponent_contrast;    // exponent auto C: C (> 1), 0 = the exponent as given
-  bool exponent_resolved;      // exponent auto: k chosen at the first run, kept after
+  SPHDI::Conduction conduction_;            // artificial conduction of u (off by default)
+  SPHDI::Units units_;                      // of the unit style, set at init
+  int energy_fixed;                         // 1 = energy fixed: desph = 0, esph stays constant
+  double exponent_contrast;                 // exponent auto C: C (> 1), 0 = the exponent as given
+  bool exponent_resolved;                   // exponent auto: k chosen at the first run, kept after
   std::string double_integration_warned;    // the last such warning, not repeated
   std::unique_ptr<SPHDI::Kernel> kernel_;
   double *gamma;        // per type, 1..ntypes
@@ -80,10 +80,10 @@ class PairDISPH : public Pair {
 
   // per-particle terms of the pair sums (owned and ghost atoms), refreshed each step
   int nmax;
-  double *qw;      // x_i P_i / y_i^2
-  double *rhow;    // mass density
-  double *hinvw;   // 1 / h
-  double *gnormw;  // sigma / h^(D+1): dW/dr = gnorm * dw(r/h)
+  double *qw;                            // x_i P_i / y_i^2
+  double *rhow;                          // mass density
+  double *hinvw;                         // 1 / h
+  double *gnormw;                        // sigma / h^(D+1): dW/dr = gnorm * dw(r/h)
   std::vector<double> cond_u, cond_p;    // u and P for the conduction (when it is on)
 
   void allocate();
@@ -98,5 +98,5 @@ class PairDISPH : public Pair {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

@@ -30,9 +30,9 @@ PairGravCut::PairGravCut(LAMMPS *lmp) :
     Pair(lmp), style_name("grav/cut"), per_pair_cutoff(1), G(0.0), soft_global(0.0),
     cut_global(0.0), soft(nullptr), cut(nullptr)
 {
-  restartinfo = 1;
+  restartinfo   = 1;
   single_enable = 1;
-  writedata = 1;
+  writedata     = 1;
   // central pair forces: the f.r virial is exact
   no_virial_fdotr_compute = 0;
 }
@@ -64,7 +64,7 @@ void PairGravCut::compute(int eflag, int vflag)
 
 void PairGravCut::allocate()
 {
-  allocated = 1;
+  allocated   = 1;
   const int n = atom->ntypes + 1;
   memory->create(setflag, n, n, "pair:setflag");
   memory->create(cutsq, n, n, "pair:cutsq");
@@ -73,8 +73,8 @@ void PairGravCut::allocate()
   for (int i = 0; i < n; i++)
     for (int j = 0; j < n; j++) {
       setflag[i][j] = 0;
-      soft[i][j] = 0.0;
-      cut[i][j] = 0.0;
+      soft[i][j]    = 0.0;
+      cut[i][j]     = 0.0;
     }
 }
 
@@ -84,8 +84,8 @@ void PairGravCut::settings(int narg, char **arg)
   if (narg != 3)
     error->all(FLERR, "Pair style {}: expected 'pair_style {} G SOFTENING CUTOFF', got {} args",
                style_name, style_name, narg);
-  const double g = utils::numeric(FLERR, arg[0], false, lmp);
-  const double h = utils::numeric(FLERR, arg[1], false, lmp);
+  const double g  = utils::numeric(FLERR, arg[0], false, lmp);
+  const double h  = utils::numeric(FLERR, arg[1], false, lmp);
   const double rc = utils::numeric(FLERR, arg[2], false, lmp);
   if (!(g > 0.0)) error->all(FLERR, "Pair style {}: G must be > 0, got {}", style_name, arg[0]);
   if (!(h >= 0.0))
@@ -97,9 +97,9 @@ void PairGravCut::settings(int narg, char **arg)
                "Pair style {}: SOFTENING {} is larger than CUTOFF {}: the softened core would be "
                "cut off",
                style_name, arg[1], arg[2]);
-  G = g;
+  G           = g;
   soft_global = h;
-  cut_global = rc;
+  cut_global  = rc;
 
   // as for other LAMMPS pair styles, a new global cutoff resets the explicit ones
   if (allocated) {
@@ -121,7 +121,7 @@ void PairGravCut::coeff(int narg, char **arg)
   utils::bounds(FLERR, arg[0], 1, atom->ntypes, ilo, ihi, error);
   utils::bounds(FLERR, arg[1], 1, atom->ntypes, jlo, jhi, error);
 
-  double h = soft_global;
+  double h  = soft_global;
   double rc = cut_global;
   if (narg >= 3) {
     h = utils::numeric(FLERR, arg[2], false, lmp);
@@ -142,8 +142,8 @@ void PairGravCut::coeff(int narg, char **arg)
   int count = 0;
   for (int i = ilo; i <= ihi; i++)
     for (int j = std::max(jlo, i); j <= jhi; j++) {
-      soft[i][j] = h;
-      cut[i][j] = rc;
+      soft[i][j]    = h;
+      cut[i][j]     = rc;
       setflag[i][j] = 1;
       count++;
     }
@@ -155,17 +155,16 @@ double PairGravCut::init_one(int i, int j)
 {
   if (setflag[i][j] == 0) {
     if (!setflag[i][i] || !setflag[j][j])
-      error->all(FLERR, "Pair {}: no coefficients for type pair {} {} (use pair_coeff)",
-                 style_name, i, j);
+      error->all(FLERR, "Pair {}: no coefficients for type pair {} {} (use pair_coeff)", style_name,
+                 i, j);
     soft[i][j] = mix_distance(soft[i][i], soft[j][j]);
-    cut[i][j] = mix_distance(cut[i][i], cut[j][j]);
+    cut[i][j]  = mix_distance(cut[i][i], cut[j][j]);
   }
   if (soft[i][j] > cut[i][j])
-    error->all(FLERR,
-               "Pair {}: softening {} of type pair {} {} is larger than its cutoff {}", style_name,
-               soft[i][j], i, j, cut[i][j]);
+    error->all(FLERR, "Pair {}: softening {} of type pair {} {} is larger than its cutoff {}",
+               style_name, soft[i][j], i, j, cut[i][j]);
   soft[j][i] = soft[i][j];
-  cut[j][i] = cut[i][j];
+  cut[j][i]  = cut[i][j];
   return cut[i][j];
 }
 
@@ -180,10 +179,10 @@ double PairGravCut::single(int i, int j, int itype, int jtype, double rsq, doubl
   double s, k;
   pair_kernels(std::sqrt(rsq), h, s, k);
   // per-type masses by itype/jtype (pair_write passes placeholder atoms 0 and 1)
-  const double mi = atom->rmass_flag ? atom->rmass[i] : atom->mass[itype];
-  const double mj = atom->rmass_flag ? atom->rmass[j] : atom->mass[jtype];
+  const double mi  = atom->rmass_flag ? atom->rmass[i] : atom->mass[itype];
+  const double mj  = atom->rmass_flag ? atom->rmass[j] : atom->mass[jtype];
   const double gmm = G * mi * mj;
-  fforce = -gmm * k;
+  fforce           = -gmm * k;
   return -gmm * s;
 }
 

@@ -9,16 +9,16 @@ PairStyle(grav/cut,PairGravCut);
 // clang-format on
 #else
 
-#ifndef SPHDI_PAIR_GRAV_CUT_H
-#define SPHDI_PAIR_GRAV_CUT_H
+#  ifndef SPHDI_PAIR_GRAV_CUT_H
+#    define SPHDI_PAIR_GRAV_CUT_H
 
-#include "atom.h"
-#include "error.h"
-#include "force.h"
-#include "neigh_list.h"
-#include "pair.h"
+#    include "atom.h"
+#    include "error.h"
+#    include "force.h"
+#    include "neigh_list.h"
+#    include "pair.h"
 
-#include <cmath>
+#    include <cmath>
 
 namespace LAMMPS_NS {
 
@@ -44,7 +44,7 @@ class PairGravCut : public Pair {
   int per_pair_cutoff;       // 1: pair_coeff I J [SOFT [CUT]]; 0: pair_coeff I J [SOFT]
   double G;                  // gravitational constant
   double soft_global, cut_global;
-  double **soft, **cut;      // per type pair, 1..ntypes
+  double **soft, **cut;    // per type pair, 1..ntypes
 
   void allocate();
   double mass_of(int i) const;
@@ -59,33 +59,33 @@ class PairGravCut : public Pair {
 
 template <class Potential> void PairGravCut::pair_loop(int eflag, Potential potential)
 {
-  double **x = atom->x;
-  double **f = atom->f;
-  const int *type = atom->type;
-  const double *rmass = atom->rmass_flag ? atom->rmass : nullptr;
-  const double *mass = atom->mass;
-  const int nlocal = atom->nlocal;
+  double **x            = atom->x;
+  double **f            = atom->f;
+  const int *type       = atom->type;
+  const double *rmass   = atom->rmass_flag ? atom->rmass : nullptr;
+  const double *mass    = atom->mass;
+  const int nlocal      = atom->nlocal;
   const int newton_pair = force->newton_pair;
-  double ecoul = 0.0;
+  double ecoul          = 0.0;
 
   for (int ii = 0; ii < list->inum; ii++) {
-    const int i = list->ilist[ii];
+    const int i     = list->ilist[ii];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const int itype = type[i];
-    const double gmi = G * (rmass ? rmass[i] : mass[itype]);
+    const int itype      = type[i];
+    const double gmi     = G * (rmass ? rmass[i] : mass[itype]);
     const double *cutsqi = cutsq[itype];
-    const double *softi = soft[itype];
-    const int *jlist = list->firstneigh[i];
-    const int jnum = list->numneigh[i];
+    const double *softi  = soft[itype];
+    const int *jlist     = list->firstneigh[i];
+    const int jnum       = list->numneigh[i];
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj] & NEIGHMASK;
+      const int j       = jlist[jj] & NEIGHMASK;
       const double delx = xi - x[j][0];
       const double dely = yi - x[j][1];
       const double delz = zi - x[j][2];
-      const double rsq = delx * delx + dely * dely + delz * delz;
-      const int jtype = type[j];
+      const double rsq  = delx * delx + dely * dely + delz * delz;
+      const int jtype   = type[j];
       if (rsq >= cutsqi[jtype]) continue;
 
       const double h = softi[jtype];
@@ -94,7 +94,7 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
                    style_name, atom->tag[i], atom->tag[j]);
       double s, k;
       potential(std::sqrt(rsq), h, s, k);
-      const double gmm = gmi * (rmass ? rmass[j] : mass[jtype]);
+      const double gmm   = gmi * (rmass ? rmass[j] : mass[jtype]);
       const double fpair = -gmm * k;
 
       fxi += delx * fpair;
@@ -116,5 +116,5 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

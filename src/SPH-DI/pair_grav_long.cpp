@@ -36,18 +36,17 @@ namespace {
 // relative tolerance for "this charge is the one grav/long sets from the mass"
 constexpr double CHARGE_TOL = 1.0e-10;
 // pair styles that put their own meaning on atom charges
-const char *const CHARGE_PAIR_STYLES[] = {"coul", "tip4p", "dipole", "reax", "comb",
-                                          "streitz", "smtbq"};
+const char *const CHARGE_PAIR_STYLES[] = {"coul", "tip4p",   "dipole", "reax",
+                                          "comb", "streitz", "smtbq"};
 // fixes that set or use charges
 const char *const CHARGE_FIXES[] = {"^qeq", "^efield", "^qtpie", "^acks2"};
 }    // namespace
 
 PairGravLong::PairGravLong(LAMMPS *lmp) :
-    PairGravCut(lmp), split(Split::EWALD), cut_coul(0.0), g_ewald(0.0),
-    msm_dgamma0(0.0), assigned_factor(0.0), kspace_scale(nullptr), compute_seconds(0.0),
-    compute_calls(0)
+    PairGravCut(lmp), split(Split::EWALD), cut_coul(0.0), g_ewald(0.0), msm_dgamma0(0.0),
+    assigned_factor(0.0), kspace_scale(nullptr), compute_seconds(0.0), compute_calls(0)
 {
-  style_name = "grav/long";
+  style_name      = "grav/long";
   per_pair_cutoff = 0;
   ewaldflag = pppmflag = msmflag = 1;
 }
@@ -77,23 +76,21 @@ double PairGravLong::charge_factor() const
    whose charge is not the gravitational one (0 if none), local to this rank. */
 tagint PairGravLong::scan_charges(bool assign, double &q_found, double &q_expected)
 {
-  double *q = atom->q;
-  const tagint *tag = atom->tag;
+  double *q           = atom->q;
+  const tagint *tag   = atom->tag;
   const double factor = charge_factor();
-  tagint bad = 0;
+  tagint bad          = 0;
   for (int i = 0; i < atom->nlocal; i++) {
-    const double m = mass_of(i);
+    const double m        = mass_of(i);
     const double expected = factor * m;
     // zero, or left by this pair style for an earlier G or dielectric
-    if (assign &&
-        (q[i] == 0.0 ||
-         (assigned_factor > 0.0 &&
-          std::fabs(q[i] - assigned_factor * m) <= CHARGE_TOL * assigned_factor * m)))
+    if (assign && (q[i] == 0.0 || (assigned_factor > 0.0 && std::fabs(q[i] - assigned_factor * m) <=
+                                                                CHARGE_TOL * assigned_factor * m)))
       q[i] = expected;
     if (std::fabs(q[i] - expected) > CHARGE_TOL * std::fabs(expected)) {
       if (bad == 0 || tag[i] < bad) {
-        bad = tag[i];
-        q_found = q[i];
+        bad        = tag[i];
+        q_found    = q[i];
         q_expected = expected;
       }
     }
@@ -133,7 +130,7 @@ void PairGravLong::check_charges()
 {
   double qf = 0.0, qe = 0.0;
   const tagint bad_local = scan_charges(false, qf, qe);
-  tagint mine = bad_local ? bad_local : MAXTAGINT;
+  tagint mine            = bad_local ? bad_local : MAXTAGINT;
   tagint bad;
   MPI_Allreduce(&mine, &bad, 1, MPI_LMP_TAGINT, MPI_MIN, world);
   if (bad == MAXTAGINT) return;
@@ -172,9 +169,8 @@ void PairGravLong::check_no_charge_styles()
 void PairGravLong::init_style()
 {
   if (!atom->q_flag)
-    error->all(FLERR,
-               "Pair style grav/long requires atom attribute q for the kspace solver (e.g. "
-               "atom_style hybrid sph charge); the charges are set from the masses");
+    error->all(FLERR, "Pair style grav/long requires atom attribute q for the kspace solver (e.g. "
+                      "atom_style hybrid sph charge); the charges are set from the masses");
   if (!force->kspace)
     error->all(FLERR,
                "Pair style grav/long requires a kspace style (kspace_style pppm or ewald for "
@@ -203,7 +199,7 @@ void PairGravLong::init_style()
   *kspace_scale = -1.0;
 
   if (kspace->msmflag) {
-    split = Split::MSM;
+    split       = Split::MSM;
     msm_dgamma0 = kspace->get_dgcons()[kspace->order / 2][0];
   } else {
     split = Split::EWALD;
@@ -216,8 +212,8 @@ double PairGravLong::init_one(int i, int j)
 {
   if (setflag[i][j] == 0) {
     if (!setflag[i][i] || !setflag[j][j])
-      error->all(FLERR, "Pair grav/long: no coefficients for type pair {} {} (use pair_coeff)",
-                 i, j);
+      error->all(FLERR, "Pair grav/long: no coefficients for type pair {} {} (use pair_coeff)", i,
+                 j);
     soft[i][j] = mix_distance(soft[i][i], soft[j][j]);
   }
   // MSM may have enlarged cut_coul during its init (through extract("cut_coul"))
@@ -243,11 +239,11 @@ void PairGravLong::pair_kernels(double r, double h, double &s, double &k) const
     }
   } else {
     // MSM: long-range part gamma(rho)/a of 1/r, rho = r/a < 1 inside the cutoff
-    const double ainv = 1.0 / cut_coul;
-    const double rho = r * ainv;
+    const double ainv        = 1.0 / cut_coul;
+    const double rho         = r * ainv;
     const double dg_over_rho = rho > 1.0e-8 ? force->kspace->dgamma(rho) / rho : msm_dgamma0;
-    s = SplineSoftening::S(r, h) - force->kspace->gamma(rho) * ainv;
-    k = SplineSoftening::K(r, h) + dg_over_rho * ainv * ainv * ainv;
+    s                        = SplineSoftening::S(r, h) - force->kspace->gamma(rho) * ainv;
+    k                        = SplineSoftening::K(r, h) + dg_over_rho * ainv * ainv * ainv;
   }
 }
 
@@ -281,7 +277,7 @@ void PairGravLong::finish()
                    "(slowest rank)\n",
                    slowest, compute_calls);
   compute_seconds = 0.0;
-  compute_calls = 0;
+  compute_calls   = 0;
 }
 
 /* "cut_coul" is what every Coulomb kspace solver asks for first in its init():

@@ -17,10 +17,10 @@ PairStyle(grav/long,PairGravLong);
 // clang-format on
 #else
 
-#ifndef SPHDI_PAIR_GRAV_LONG_H
-#define SPHDI_PAIR_GRAV_LONG_H
+#  ifndef SPHDI_PAIR_GRAV_LONG_H
+#    define SPHDI_PAIR_GRAV_LONG_H
 
-#include "pair_grav_cut.h"
+#    include "pair_grav_cut.h"
 
 namespace LAMMPS_NS {
 
@@ -40,9 +40,9 @@ class PairGravLong : public PairGravCut {
   Split split;
   double cut_coul;
   double g_ewald;
-  double msm_dgamma0;      // lim_{rho->0} gamma'(rho)/rho of the MSM smoothing
-  double assigned_factor;  // sqrt(G/qqrd2e) of the charges this style last set (0: none)
-  double *kspace_scale;    // the kspace style's prefactor, held at -1
+  double msm_dgamma0;        // lim_{rho->0} gamma'(rho)/rho of the MSM smoothing
+  double assigned_factor;    // sqrt(G/qqrd2e) of the charges this style last set (0: none)
+  double *kspace_scale;      // the kspace style's prefactor, held at -1
   // wall time of the short-range force in this run: LAMMPS' timer puts the
   // sub-styles of pair hybrid into one "Pair" line
   double compute_seconds;
@@ -61,5 +61,5 @@ class PairGravLong : public PairGravCut {
 
 }    // namespace LAMMPS_NS
 
-#endif
+#  endif
 #endif

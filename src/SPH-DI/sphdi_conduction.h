@@ -38,7 +38,7 @@ namespace SPHDI {
 enum class ConductionSignal { PRICE, VELOCITY };
 
 struct Conduction {
-  double alpha = 0.0;    // alpha_u (0: no conduction)
+  double alpha            = 0.0;    // alpha_u (0: no conduction)
   ConductionSignal signal = ConductionSignal::PRICE;
 
   bool active() const { return alpha > 0.0; }

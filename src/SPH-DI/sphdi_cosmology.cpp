@@ -9,78 +9,78 @@ namespace SPHDI {
 
 namespace {
 
-constexpr int NGAUSS = 16;
-constexpr double REL_TOL = 1.0e-15;
-constexpr int MAX_DEPTH = 40;
+  constexpr int NGAUSS     = 16;
+  constexpr double REL_TOL = 1.0e-15;
+  constexpr int MAX_DEPTH  = 40;
 
-// nodes and weights of the NGAUSS-point Gauss-Legendre rule on [-1, 1] (Newton on
-// the Legendre polynomial from the Chebyshev guess: exact to round-off)
-struct GaussLegendre {
-  std::array<double, NGAUSS> x, w;
-  GaussLegendre()
-  {
-    const double pi = std::acos(-1.0);
-    for (int i = 0; i < NGAUSS; i++) {
-      double z = std::cos(pi * (i + 0.75) / (NGAUSS + 0.5));
-      double dp = 0.0;
-      for (int it = 0; it < 100; it++) {
-        double p0 = 1.0, p1 = z;
-        for (int n = 2; n <= NGAUSS; n++) {
-          const double p2 = ((2.0 * n - 1.0) * z * p1 - (n - 1.0) * p0) / n;
-          p0 = p1;
-          p1 = p2;
+  // nodes and weights of the NGAUSS-point Gauss-Legendre rule on [-1, 1] (Newton on
+  // the Legendre polynomial from the Chebyshev guess: exact to round-off)
+  struct GaussLegendre {
+    std::array<double, NGAUSS> x, w;
+    GaussLegendre()
+    {
+      const double pi = std::acos(-1.0);
+      for (int i = 0; i < NGAUSS; i++) {
+        double z  = std::cos(pi * (i + 0.75) / (NGAUSS + 0.5));
+        double dp = 0.0;
+        for (int it = 0; it < 100; it++) {
+          double p0 = 1.0, p1 = z;
+          for (int n = 2; n <= NGAUSS; n++) {
+            const double p2 = ((2.0 * n - 1.0) * z * p1 - (n - 1.0) * p0) / n;
+            p0              = p1;
+            p1              = p2;
+          }
+          dp              = NGAUSS * (z * p1 - p0) / (z * z - 1.0);
+          const double dz = p1 / dp;
+          z -= dz;
+          if (std::fabs(dz) < 1.0e-17) break;
         }
-        dp = NGAUSS * (z * p1 - p0) / (z * z - 1.0);
-        const double dz = p1 / dp;
-        z -= dz;
-        if (std::fabs(dz) < 1.0e-17) break;
+        x[i] = z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
       }
-      x[i] = z;
-      w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
     }
+  };
+
+  const GaussLegendre &gauss()
+  {
+    static const GaussLegendre rule;
+    return rule;
   }
-};
 
-const GaussLegendre &gauss()
-{
-  static const GaussLegendre rule;
-  return rule;
-}
+  template <typename F> double gauss_rule(const F &f, double lo, double hi)
+  {
+    const GaussLegendre &g = gauss();
+    const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
+    double sum = 0.0;
+    for (int i = 0; i < NGAUSS; i++) sum += g.w[i] * f(mid + half * g.x[i]);
+    return half * sum;
+  }
 
-template <typename F> double gauss_rule(const F &f, double lo, double hi)
-{
-  const GaussLegendre &g = gauss();
-  const double mid = 0.5 * (lo + hi), half = 0.5 * (hi - lo);
-  double sum = 0.0;
-  for (int i = 0; i < NGAUSS; i++) sum += g.w[i] * f(mid + half * g.x[i]);
-  return half * sum;
-}
+  // adaptive: halve an interval until its two halves agree with the whole to REL_TOL
+  // of the total's magnitude
+  template <typename F>
+  double adaptive(const F &f, double lo, double hi, double whole, double scale, int depth)
+  {
+    const double mid  = 0.5 * (lo + hi);
+    const double left = gauss_rule(f, lo, mid), right = gauss_rule(f, mid, hi);
+    if (depth >= MAX_DEPTH || std::fabs(left + right - whole) <= REL_TOL * scale)
+      return left + right;
+    return adaptive(f, lo, mid, left, scale, depth + 1) +
+           adaptive(f, mid, hi, right, scale, depth + 1);
+  }
 
-// adaptive: halve an interval until its two halves agree with the whole to REL_TOL
-// of the total's magnitude
-template <typename F>
-double adaptive(const F &f, double lo, double hi, double whole, double scale, int depth)
-{
-  const double mid = 0.5 * (lo + hi);
-  const double left = gauss_rule(f, lo, mid), right = gauss_rule(f, mid, hi);
-  if (depth >= MAX_DEPTH || std::fabs(left + right - whole) <= REL_TOL * scale)
-    return left + right;
-  return adaptive(f, lo, mid, left, scale, depth + 1) +
-      adaptive(f, mid, hi, right, scale, depth + 1);
-}
+  template <typename F> double integrate(const F &f, double lo, double hi)
+  {
+    const double whole = gauss_rule(f, lo, hi);
+    return adaptive(f, lo, hi, whole, std::fabs(whole), 0);
+  }
 
-template <typename F> double integrate(const F &f, double lo, double hi)
-{
-  const double whole = gauss_rule(f, lo, hi);
-  return adaptive(f, lo, hi, whole, std::fabs(whole), 0);
-}
-
-std::string str(double v)
-{
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
-}
+  std::string str(double v)
+  {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%.17g", v);
+    return buf;
+  }
 
 }    // namespace
 
@@ -88,9 +88,12 @@ Cosmology::Cosmology(double H0, double omega_m, double omega_lambda, double omeg
     H0_(H0), om_(omega_m), ol_(omega_lambda), or_(omega_r),
     ok_(1.0 - omega_m - omega_lambda - omega_r)
 {
-  if (!(H0 > 0.0) || !std::isfinite(H0)) throw std::invalid_argument("H0 = " + str(H0) + " (must be > 0)");
-  if (!(omega_m >= 0.0)) throw std::invalid_argument("omega_m = " + str(omega_m) + " (must be >= 0)");
-  if (!(omega_r >= 0.0)) throw std::invalid_argument("omega_r = " + str(omega_r) + " (must be >= 0)");
+  if (!(H0 > 0.0) || !std::isfinite(H0))
+    throw std::invalid_argument("H0 = " + str(H0) + " (must be > 0)");
+  if (!(omega_m >= 0.0))
+    throw std::invalid_argument("omega_m = " + str(omega_m) + " (must be >= 0)");
+  if (!(omega_r >= 0.0))
+    throw std::invalid_argument("omega_r = " + str(omega_r) + " (must be >= 0)");
   if (!std::isfinite(omega_lambda))
     throw std::invalid_argument("omega_lambda = " + str(omega_lambda) + " (must be finite)");
   if (!(omega_m + omega_r > 0.0))
@@ -101,7 +104,7 @@ Cosmology::Cosmology(double H0, double omega_m, double omega_lambda, double omeg
   // the universe stops expanding (recollapses) or never was at small a
   const int nsample = 4096;
   for (int k = 1; k <= nsample; k++) {
-    const double a = amax * k / nsample;
+    const double a    = amax * k / nsample;
     const double e2a4 = or_ + a * (om_ + a * (ok_ + a * a * ol_));
     if (!(e2a4 > 0.0))
       throw std::invalid_argument("omega_m = " + str(omega_m) + ", omega_lambda = " +
@@ -146,8 +149,8 @@ double Cosmology::scale_factor(double t) const
                          : 0.5 * std::log(2.0 * H0_ * std::sqrt(or_) * t);
   for (int it = 0; it < 200; it++) {
     const double a = std::exp(lna);
-    double step = (t - time(a)) * hubble(a);
-    step = std::fmax(-1.0, std::fmin(1.0, step));
+    double step    = (t - time(a)) * hubble(a);
+    step           = std::fmax(-1.0, std::fmin(1.0, step));
     lna += step;
     // Newton converges quadratically: after a step of 1e-9 the error is ~1e-18
     if (std::fabs(step) < 1.0e-9) break;

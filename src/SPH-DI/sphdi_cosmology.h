@@ -51,7 +51,6 @@ class Cosmology {
   double H0_, om_, ol_, or_, ok_;
 };
 
-
 /* What pair disph and fix disph/h need to evaluate the SPH equations of a comoving
    run (set by fix disph/cosmo for each force evaluation; the identity otherwise).
    Positions and smoothing lengths are comoving, velocities (atom->v, vest) are
@@ -59,13 +58,13 @@ class Cosmology {
    The fix kicks the summed force f (hydro + gravity) and desph with the gravity
    factor int dt/a; each hydro term is scaled to its own factor by the ratios here. */
 struct ComovingFactors {
-  bool active = false;
-  double length_scale = 1.0;      // a: physical length per comoving length
-  double hubble_flow = 0.0;       // H a: physical v_ij = peculiar v_ij + H a x_ij (comoving x)
-  double sound_scale = 1.0;       // c / c_comoving = a^(-3(gamma-1)/2)
+  bool active           = false;
+  double length_scale   = 1.0;    // a: physical length per comoving length
+  double hubble_flow    = 0.0;    // H a: physical v_ij = peculiar v_ij + H a x_ij (comoving x)
+  double sound_scale    = 1.0;    // c / c_comoving = a^(-3(gamma-1)/2)
   double pressure_force = 1.0;    // int a^(-3(gamma-1)) dt / int dt/a
-  double viscous_force = 1.0;     // int dt / int dt/a
-  double viscous_heat = 1.0;      // int a^(3(gamma-1)-1) dt / int dt/a
+  double viscous_force  = 1.0;    // int dt / int dt/a
+  double viscous_heat   = 1.0;    // int a^(3(gamma-1)-1) dt / int dt/a
 };
 
 }    // namespace SPHDI

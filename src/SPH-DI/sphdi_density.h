@@ -31,8 +31,8 @@ struct Candidates {
   std::vector<int> index;    // the caller's index of each candidate (into the weight arrays)
   std::vector<double> r;     // its distance
   std::vector<double> xt;    // its constraint weight xt_j (contiguous for the solve's loop)
-  int count = 0;
-  double radius = 0.0;       // every neighbor closer than this is a candidate
+  int count     = 0;
+  double radius = 0.0;    // every neighbor closer than this is a candidate
 
   void reserve(int n)
   {
@@ -56,11 +56,11 @@ class CandidateSource {
 
 // what the constraint asks for, and the interval h is held in
 struct SmoothingTarget {
-  double nngb;      // the neighbor measure N(h) aims at
-  double tol;       // |N - NNGB| <= tol NNGB
-  double hmin;      // floor (0: none)
-  double hcap;      // cap: the largest h the candidates can cover
-  int maxiter;      // evaluations of N(h) at most
+  double nngb;    // the neighbor measure N(h) aims at
+  double tol;     // |N - NNGB| <= tol NNGB
+  double hmin;    // floor (0: none)
+  double hcap;    // cap: the largest h the candidates can cover
+  int maxiter;    // evaluations of N(h) at most
 };
 
 // the per-atom weights of the sums, indexed by Candidates::index
@@ -72,12 +72,12 @@ struct SumWeights {
 // the SPH sums of particle i at h
 struct ParticleSums {
   double number_density = 0.0;    // n_i = sum_j W_ij (self included)
-  double y = 0.0;                 // sum_j x_j W_ij
-  double yt = 0.0;                // sum_j xt_j W_ij
-  double grad_h_factor = 0.0;     // A_i
-  double neighbors = 0.0;         // candidates inside 2h (self excluded)
-  double measure = 0.0;           // N(h) = V_D (2h)^D yt / xt_i
-  double dmeasure = 0.0;          // dN/dh
+  double y              = 0.0;    // sum_j x_j W_ij
+  double yt             = 0.0;    // sum_j xt_j W_ij
+  double grad_h_factor  = 0.0;    // A_i
+  double neighbors      = 0.0;    // candidates inside 2h (self excluded)
+  double measure        = 0.0;    // N(h) = V_D (2h)^D yt / xt_i
+  double dmeasure       = 0.0;    // dN/dh
 };
 
 enum class SmoothingStatus {
@@ -88,12 +88,12 @@ enum class SmoothingStatus {
 };
 
 struct SmoothingSolution {
-  double h = 0.0;
+  double h               = 0.0;
   SmoothingStatus status = SmoothingStatus::NOT_CONVERGED;
-  int evaluations = 0;      // of N(h), the full sums at the starting h included
-  double residual = 0.0;    // N - NNGB at the last evaluation
-  double h_needed = 0.0;    // with CAP: the h N ~ h^D extrapolates to (else 0)
-  ParticleSums sums;        // at h (A_i = 0 where h is held at the floor or the cap)
+  int evaluations        = 0;      // of N(h), the full sums at the starting h included
+  double residual        = 0.0;    // N - NNGB at the last evaluation
+  double h_needed        = 0.0;    // with CAP: the h N ~ h^D extrapolates to (else 0)
+  ParticleSums sums;               // at h (A_i = 0 where h is held at the floor or the cap)
 };
 
 // the sums of particle i (weights x_i, xt_i) at h over the first `count` candidates

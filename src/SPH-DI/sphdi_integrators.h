@@ -24,7 +24,8 @@ inline bool integrates_internal_energy(const std::string &fix_style)
 inline std::string energy_integrator_names()
 {
   std::string out;
-  for (const char *style : ENERGY_INTEGRATORS) out += (out.empty() ? "fix " : ", fix ") + std::string(style);
+  for (const char *style : ENERGY_INTEGRATORS)
+    out += (out.empty() ? "fix " : ", fix ") + std::string(style);
   return out;
 }
 

@@ -103,9 +103,12 @@ template <KernelType T, bool TC92> inline double gradient_shape(double s)
 template <typename F> decltype(auto) with_kernel_type(KernelType type, F &&f)
 {
   switch (type) {
-    case KernelType::WENDLAND_C2: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C2>());
-    case KernelType::WENDLAND_C4: return f(std::integral_constant<KernelType, KernelType::WENDLAND_C4>());
-    default: return f(std::integral_constant<KernelType, KernelType::CUBIC>());
+    case KernelType::WENDLAND_C2:
+      return f(std::integral_constant<KernelType, KernelType::WENDLAND_C2>());
+    case KernelType::WENDLAND_C4:
+      return f(std::integral_constant<KernelType, KernelType::WENDLAND_C4>());
+    default:
+      return f(std::integral_constant<KernelType, KernelType::CUBIC>());
   }
 }
 
@@ -129,9 +132,12 @@ class Kernel {
   double w(double s) const
   {
     switch (type_) {
-      case KernelType::CUBIC: return Shape<KernelType::CUBIC>::w(s);
-      case KernelType::WENDLAND_C2: return Shape<KernelType::WENDLAND_C2>::w(s);
-      case KernelType::WENDLAND_C4: return Shape<KernelType::WENDLAND_C4>::w(s);
+      case KernelType::CUBIC:
+        return Shape<KernelType::CUBIC>::w(s);
+      case KernelType::WENDLAND_C2:
+        return Shape<KernelType::WENDLAND_C2>::w(s);
+      case KernelType::WENDLAND_C4:
+        return Shape<KernelType::WENDLAND_C4>::w(s);
     }
     return 0.0;
   }
@@ -139,9 +145,12 @@ class Kernel {
   double dw(double s) const
   {
     switch (type_) {
-      case KernelType::CUBIC: return Shape<KernelType::CUBIC>::dw(s);
-      case KernelType::WENDLAND_C2: return Shape<KernelType::WENDLAND_C2>::dw(s);
-      case KernelType::WENDLAND_C4: return Shape<KernelType::WENDLAND_C4>::dw(s);
+      case KernelType::CUBIC:
+        return Shape<KernelType::CUBIC>::dw(s);
+      case KernelType::WENDLAND_C2:
+        return Shape<KernelType::WENDLAND_C2>::dw(s);
+      case KernelType::WENDLAND_C4:
+        return Shape<KernelType::WENDLAND_C4>::dw(s);
     }
     return 0.0;
   }
@@ -158,8 +167,8 @@ class Kernel {
   double dWdr(double r, double h) const
   {
     const double hinv = 1.0 / h;
-    const double s = r * hinv;
-    const double g = with_kernel_type(type_, [&](auto kernel_type) {
+    const double s    = r * hinv;
+    const double g    = with_kernel_type(type_, [&](auto kernel_type) {
       constexpr KernelType T = decltype(kernel_type)::value;
       return tc92_ ? gradient_shape<T, true>(s) : gradient_shape<T, false>(s);
     });
@@ -170,7 +179,7 @@ class Kernel {
   double dWdh(double r, double h) const
   {
     const double hinv = 1.0 / h;
-    const double s = r * hinv;
+    const double s    = r * hinv;
     return -sigma_ * ipow(hinv, dim_ + 1) * (dim_ * w(s) + s * dw(s));
   }
 
@@ -198,9 +207,12 @@ class Kernel {
   static const char *name(KernelType type)
   {
     switch (type) {
-      case KernelType::CUBIC: return "cubic";
-      case KernelType::WENDLAND_C2: return "wendland2";
-      case KernelType::WENDLAND_C4: return "wendland4";
+      case KernelType::CUBIC:
+        return "cubic";
+      case KernelType::WENDLAND_C2:
+        return "wendland2";
+      case KernelType::WENDLAND_C4:
+        return "wendland4";
     }
     return "unknown";
   }

@@ -29,11 +29,11 @@
 
 namespace SPHDI {
 
-constexpr int LATTICE_BUCKETS = 16384;
-constexpr double LATTICE_TOLERANCE = 1.0e-6;    // relative: neighborhoods equal to 1 in 10^6
+constexpr int LATTICE_BUCKETS           = 16384;
+constexpr double LATTICE_TOLERANCE      = 1.0e-6;    // relative: neighborhoods equal to 1 in 10^6
 constexpr double LATTICE_CLASS_FRACTION = 0.01;
-constexpr long long LATTICE_CLASS_MIN = 8;
-constexpr double LATTICE_WARN_FRACTION = 0.1;    // warn when this fraction is on a lattice
+constexpr long long LATTICE_CLASS_MIN   = 8;
+constexpr double LATTICE_WARN_FRACTION  = 0.1;    // warn when this fraction is on a lattice
 
 // the hashed description of one neighborhood: distances r[0..n) to other
 // particles (any order; those at r >= support are ignored except for the nearest)

@@ -8,12 +8,13 @@
 namespace SPHDI {
 
 namespace {
-// index of the cell holding coordinate p (cells of width 1 / inv_cell from lo), clamped
-// to [0, ncell - 1]; the clamp comes first, so the cast is a floor
-int clamped_cell(double p, double lo, double inv_cell, int ncell)
-{
-  return static_cast<int>(std::min(static_cast<double>(ncell - 1), std::max(0.0, (p - lo) * inv_cell)));
-}
+  // index of the cell holding coordinate p (cells of width 1 / inv_cell from lo), clamped
+  // to [0, ncell - 1]; the clamp comes first, so the cast is a floor
+  int clamped_cell(double p, double lo, double inv_cell, int ncell)
+  {
+    return static_cast<int>(
+        std::min(static_cast<double>(ncell - 1), std::max(0.0, (p - lo) * inv_cell)));
+  }
 }    // namespace
 
 /* bin `atoms` with cells no smaller than `size` in y and z (size / X_CELLS_PER_SIZE in
@@ -28,17 +29,17 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
     long long total = 1;
     for (int d = 0; d < 3; d++) {
       const double extent = hi[d] - lo[d];
-      const double width = d == 0 ? size / X_CELLS_PER_SIZE : size;
-      ncell[d] = (d < dim) ? std::max(1, static_cast<int>(extent / width)) : 1;
-      cell[d] = ncell[d] > 1 ? extent / ncell[d] : std::max(extent, width);
-      inv_cell[d] = 1.0 / cell[d];
+      const double width  = d == 0 ? size / X_CELLS_PER_SIZE : size;
+      ncell[d]            = (d < dim) ? std::max(1, static_cast<int>(extent / width)) : 1;
+      cell[d]             = ncell[d] > 1 ? extent / ncell[d] : std::max(extent, width);
+      inv_cell[d]         = 1.0 / cell[d];
       total *= ncell[d];
     }
     if (total <= cap) break;
     size *= 1.26;
   }
   const int ncells = ncell[0] * ncell[1] * ncell[2];
-  const int n = static_cast<int>(atoms.size());
+  const int n      = static_cast<int>(atoms.size());
   cell_of.resize(n);
   start.assign(ncells + 1, 0);
   for (int m = 0; m < n; m++) {
@@ -61,9 +62,9 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
   for (int m = 0; m < n; m++) {
     const int j = members[m];
     if (j < nlocal) slot[j] = m;
-    px[m] = x[j][0];
-    py[m] = x[j][1];
-    pz[m] = x[j][2];
+    px[m]     = x[j][0];
+    py[m]     = x[j][1];
+    pz[m]     = x[j][2];
     preach[m] = radius[j] + skin;
   }
 }
@@ -98,17 +99,17 @@ int SupportNeighborList::search(const Grid &g, double xi, double yi, double zi, 
   // one search appends at most every member of the grid
   if (n + g.members.size() > neighbors_.size())
     neighbors_.resize(std::max(2 * neighbors_.size(), n + g.members.size()));
-  int *out = neighbors_.data();
+  int *out         = neighbors_.data();
   const double *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
   const double *preach = g.preach.data();
   const int *members = g.members.data(), *start = g.start.data();
   const int nx = g.ncell[0], ny = g.ncell[1];
   const double cy_width = g.cell[1], cz_width = g.cell[2], inv_cx = g.inv_cell[0];
   const double reach_sq = reach * reach;
-  const int zlo = clamped_cell(zi - reach, lo_[2], g.inv_cell[2], g.ncell[2]);
-  const int zhi = clamped_cell(zi + reach, lo_[2], g.inv_cell[2], g.ncell[2]);
-  const int ylo = clamped_cell(yi - reach, lo_[1], g.inv_cell[1], ny);
-  const int yhi = clamped_cell(yi + reach, lo_[1], g.inv_cell[1], ny);
+  const int zlo         = clamped_cell(zi - reach, lo_[2], g.inv_cell[2], g.ncell[2]);
+  const int zhi         = clamped_cell(zi + reach, lo_[2], g.inv_cell[2], g.ncell[2]);
+  const int ylo         = clamped_cell(yi - reach, lo_[1], g.inv_cell[1], ny);
+  const int yhi         = clamped_cell(yi + reach, lo_[1], g.inv_cell[1], ny);
   for (int cz = zlo; cz <= zhi; cz++) {
     const double z0 = lo_[2] + cz * cz_width;
     const double dz = std::max(0.0, std::max(z0 - zi, zi - (z0 + cz_width)));
@@ -118,14 +119,14 @@ int SupportNeighborList::search(const Grid &g, double xi, double yi, double zi, 
       const double d2 = dy * dy + dz * dz;
       if (d2 >= reach_sq) continue;
       const double halfwidth = std::sqrt(reach_sq - d2);
-      const int row = (cz * ny + cy) * nx;
+      const int row          = (cz * ny + cy) * nx;
       // the cells of one row are contiguous in the member arrays
       const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
-      const int mend = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
+      const int mend   = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
       for (int m = mbegin; m < mend; m++) {
         const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
         const double cut = std::max(ri_reach, preach[m]);
-        out[n] = members[m];
+        out[n]           = members[m];
         n += dx * dx + dy * dy + dz * dz < cut * cut;
       }
     }
@@ -143,7 +144,9 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
   level_of_.resize(nlocal);
   offset_.assign(nlocal + 1, 0);
-  auto member = [mask, bit](int j) { return !mask || (mask[j] & bit); };
+  auto member = [mask, bit](int j) {
+    return !mask || (mask[j] & bit);
+  };
   int first = 0;
   while (first < nall && !member(first)) first++;
   if (first == nall) return;
@@ -156,7 +159,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     if (!member(j)) continue;
     for (int d = 0; d < 3; d++) {
       lo_[d] = std::min(lo_[d], x[j][d]);
-      hi[d] = std::max(hi[d], x[j][d]);
+      hi[d]  = std::max(hi[d], x[j][d]);
     }
     rmax = std::max(rmax, radius[j]);
   }
@@ -166,7 +169,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   // ratios that are powers of two, as in most test set-ups) sit at the centre of a
   // level, not on a boundary that would split one population over two levels
   const double top = rmax * std::exp2(0.5 / LEVELS_PER_OCTAVE);
-  nlevel_ = 0;
+  nlevel_          = 0;
   for (auto &lev : levels_) {
     lev.rmax = 0.0;
     lev.atoms.clear();
@@ -175,8 +178,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     if (!member(j)) continue;
     int l = MAXLEVEL - 1;
     if (radius[j] > 0.0)
-      l = std::min(MAXLEVEL - 1,
-                   static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
+      l = std::min(MAXLEVEL - 1, static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
     l = std::max(l, 0);
     if (j < nlocal) level_of_[j] = l;
     Level &lev = levels_[l];
@@ -204,7 +206,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   // search: i meets level l within max(R_i, rmax_l) + skin. Its own copies in its
   // level's grids hold NaN meanwhile, so the distance test drops the self pair
   // without a second comparison per candidate
-  int n = 0;
+  int n            = 0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < nlocal; i++) {
     if (!member(i)) {
@@ -213,7 +215,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     }
     const double ri = radius[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    Level &own = levels_[level_of_[i]];
+    Level &own                    = levels_[level_of_[i]];
     own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = nan;
     for (int l = 0; l < nlevel_; l++) {
       const Level &lev = levels_[l];
@@ -227,7 +229,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       n = search((lev.rmax > 1.5 * ri) ? lev.coarse : lev.fine, xi, yi, zi, ri + skin, reach, n);
     }
     own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = xi;
-    offset_[i + 1] = n;
+    offset_[i + 1]                                                    = n;
   }
 }
 

@@ -63,24 +63,24 @@ class SupportNeighborList {
   // the sphere at no extra cost per row
   struct Grid {
     static constexpr int X_CELLS_PER_SIZE = 4;
-    int ncell[3] = {1, 1, 1};
-    double cell[3] = {1.0, 1.0, 1.0};
-    double inv_cell[3] = {1.0, 1.0, 1.0};
+    int ncell[3]                          = {1, 1, 1};
+    double cell[3]                        = {1.0, 1.0, 1.0};
+    double inv_cell[3]                    = {1.0, 1.0, 1.0};
     std::vector<int> start;    // CSR offsets of the cells into members
     std::vector<int> members;
-    std::vector<double> px, py, pz, preach;    // members' positions and radius + skin, in cell order
-    std::vector<int> slot;                     // slot[i]: where owned member i is
-    std::vector<int> cell_of, fill;            // binning scratch, kept to avoid reallocation
+    std::vector<double> px, py, pz,
+        preach;                        // members' positions and radius + skin, in cell order
+    std::vector<int> slot;             // slot[i]: where owned member i is
+    std::vector<int> cell_of, fill;    // binning scratch, kept to avoid reallocation
     void bin(const double *const *x, const double *radius, const std::vector<int> &atoms,
-             int nlocal, const double lo[3], const double hi[3], int dim, double size,
-             double skin);
+             int nlocal, const double lo[3], const double hi[3], int dim, double size, double skin);
     bool occupied(const double lo[3], double xi, double yi, double zi, double reach) const;
   };
   // particles of similar radius: a fine grid (cells of half the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
   // reach) for searches from smaller particles, which see few members per cell
   struct Level {
-    double rmax = 0.0;
+    double rmax  = 0.0;
     double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.0, 0.0, 0.0};    // members' bounding box
     std::vector<int> atoms;
     Grid fine, coarse, blocks;
@@ -95,10 +95,9 @@ class SupportNeighborList {
   double skin_ = 0.0;
   std::vector<int> level_of_;    // level of each owned atom
   Level levels_[MAXLEVEL];
-  int nlevel_ = 0;
+  int nlevel_   = 0;
   double lo_[3] = {0.0, 0.0, 0.0};
-  int search(const Grid &g, double xi, double yi, double zi, double ri_reach, double reach,
-             int n);
+  int search(const Grid &g, double xi, double yi, double zi, double ri_reach, double reach, int n);
 };
 
 }    // namespace SPHDI

@@ -12,9 +12,18 @@
 using namespace LAMMPS_NS;
 
 namespace {
-void *create_pair_disph(void *lmp) { return new PairDISPH(static_cast<LAMMPS *>(lmp)); }
-void *create_pair_grav_cut(void *lmp) { return new PairGravCut(static_cast<LAMMPS *>(lmp)); }
-void *create_pair_grav_long(void *lmp) { return new PairGravLong(static_cast<LAMMPS *>(lmp)); }
+void *create_pair_disph(void *lmp)
+{
+  return new PairDISPH(static_cast<LAMMPS *>(lmp));
+}
+void *create_pair_grav_cut(void *lmp)
+{
+  return new PairGravCut(static_cast<LAMMPS *>(lmp));
+}
+void *create_pair_grav_long(void *lmp)
+{
+  return new PairGravLong(static_cast<LAMMPS *>(lmp));
+}
 void *create_fix_disph_h(void *lmp, int narg, char **arg)
 {
   return new FixDISPHH(static_cast<LAMMPS *>(lmp), narg, arg);
@@ -59,12 +68,12 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   auto register_style = reinterpret_cast<sphdi_plugin_regfunc>(regfunc);
   sphdi_plugin_t plugin;
   plugin.version = SPHDI_LAMMPS_VERSION;
-  plugin.author = "SPH-DI developers";
-  plugin.handle = handle;
+  plugin.author  = "SPH-DI developers";
+  plugin.handle  = handle;
   for (const Style &style : STYLES) {
     plugin.style = style.kind;
-    plugin.name = style.name;
-    plugin.info = style.info;
+    plugin.name  = style.name;
+    plugin.info  = style.info;
     if (style.factory1)
       plugin.creator.v1 = style.factory1;
     else

@@ -5,8 +5,9 @@
 #define SPHDI_PLUGIN_ABI_H
 
 extern "C" {
-typedef void *(sphdi_plugin_factory1)(void *);                 // Pair *f(LAMMPS *)
-typedef void *(sphdi_plugin_factory2)(void *, int, char **);   // Fix/Compute *f(LAMMPS *, narg, arg)
+typedef void *(sphdi_plugin_factory1) (void *);    // Pair *f(LAMMPS *)
+typedef void *(sphdi_plugin_factory2) (void *, int,
+                                       char **);    // Fix/Compute *f(LAMMPS *, narg, arg)
 
 typedef struct {
   const char *version;    // LAMMPS version the plugin was built for, e.g. "22 Jul 2025"

@@ -32,7 +32,7 @@
 
 namespace SPHDI {
 
-constexpr double SOFTENING_PI = 3.14159265358979323846;
+constexpr double SOFTENING_PI     = 3.14159265358979323846;
 constexpr double TWO_OVER_SQRT_PI = 1.12837916709551257390;    // 2/sqrt(pi)
 
 struct SplineSoftening {
@@ -44,26 +44,25 @@ struct SplineSoftening {
   {
     if (!(r < h)) return 1.0 / r;
     const double hinv = 1.0 / h;
-    const double u = r * hinv;
-    const double u2 = u * u;
+    const double u    = r * hinv;
+    const double u2   = u * u;
     if (u < 0.5)
       return hinv * (14.0 / 5.0 + u2 * (-16.0 / 3.0 + u2 * (48.0 / 5.0 - 32.0 / 5.0 * u)));
-    return hinv *
-        (16.0 / 5.0 - 1.0 / (15.0 * u) +
-         u2 * (-32.0 / 3.0 + u * (16.0 + u * (-48.0 / 5.0 + 32.0 / 15.0 * u))));
+    return hinv * (16.0 / 5.0 - 1.0 / (15.0 * u) +
+                   u2 * (-32.0 / 3.0 + u * (16.0 + u * (-48.0 / 5.0 + 32.0 / 15.0 * u))));
   }
 
   // softened 1/r^3 = -(1/r) dS/dr
   static double K(double r, double h)
   {
     if (!(r < h)) return 1.0 / (r * r * r);
-    const double hinv = 1.0 / h;
+    const double hinv  = 1.0 / h;
     const double hinv3 = hinv * hinv * hinv;
-    const double u = r * hinv;
-    const double u2 = u * u;
+    const double u     = r * hinv;
+    const double u2    = u * u;
     if (u < 0.5) return hinv3 * (32.0 / 3.0 + u2 * (-192.0 / 5.0 + 32.0 * u));
     return hinv3 *
-        (64.0 / 3.0 + u * (-48.0 + u * (192.0 / 5.0 - 32.0 / 3.0 * u)) - 1.0 / (15.0 * u2 * u));
+           (64.0 / 3.0 + u * (-48.0 + u * (192.0 / 5.0 - 32.0 / 3.0 * u)) - 1.0 / (15.0 * u2 * u));
   }
 
   // mass fraction of the spread particle inside radius r (M(r)/m); 1 for r >= h
@@ -87,14 +86,15 @@ struct EwaldSplit {
   // -(1/r) d/dr [erf(g r)/r] = g^3 * Lk(g r)
   static double K_long(double r, double g)
   {
-    const double x = g * r;
+    const double x  = g * r;
     const double g3 = g * g * g;
     if (x < 0.1) {
       // Lk(x) = (2/sqrt(pi)) sum_{n>=1} (-1)^(n+1) 2n x^(2n-2) / (n! (2n+1))
       const double x2 = x * x;
-      const double series = 2.0 / 3.0 +
-          x2 * (-2.0 / 5.0 + x2 * (1.0 / 7.0 + x2 * (-1.0 / 27.0 + x2 * (1.0 / 132.0 +
-          x2 * (-1.0 / 780.0)))));
+      const double series =
+          2.0 / 3.0 +
+          x2 * (-2.0 / 5.0 +
+                x2 * (1.0 / 7.0 + x2 * (-1.0 / 27.0 + x2 * (1.0 / 132.0 + x2 * (-1.0 / 780.0)))));
       return g3 * TWO_OVER_SQRT_PI * series;
     }
     const double x3 = x * x * x;

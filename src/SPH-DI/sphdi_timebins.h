@@ -32,7 +32,7 @@ class TimeBins {
  public:
   // the deepest bin any run may use: steps down to dt_max / 2^MAX_BIN, and 2^(62 -
   // MAX_BIN) = 4e9 steps of dt_max before the integer timeline overflows
-  static constexpr int MAX_BIN = 30;
+  static constexpr int MAX_BIN           = 30;
   static constexpr IntTime TICKS_PER_MAX = IntTime(1) << MAX_BIN;
 
   // max_bin = the deepest bin of this run (clamped to 0 .. MAX_BIN)
@@ -103,7 +103,10 @@ class TimeBins {
 
   // the tick the system moves to from n when the deepest occupied bin is `deepest`:
   // the next end of a step of any particle
-  static IntTime next_tick(IntTime n, int deepest) { return (n / ticks(deepest) + 1) * ticks(deepest); }
+  static IntTime next_tick(IntTime n, int deepest)
+  {
+    return (n / ticks(deepest) + 1) * ticks(deepest);
+  }
 
  private:
   int max_bin_;

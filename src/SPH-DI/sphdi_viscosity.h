@@ -25,7 +25,7 @@ namespace SPHDI {
 // Balsara switch B = |div v| / (|div v| + |curl v| + 1e-4 c / h)
 inline double balsara_switch(double divv, double curlv, double c, double h)
 {
-  const double d = std::fabs(divv);
+  const double d     = std::fabs(divv);
   const double denom = d + curlv + 1.0e-4 * c / h;
   return denom > 0.0 ? d / denom : 0.0;
 }
@@ -47,12 +47,12 @@ enum class AlphaEvolution { NONE = 0, MM97 = 1, CD10 = 2 };
      alpha_eq = (alpha_min/tau + S alpha_max)/(1/tau + S),
      alpha'   = alpha_eq + (alpha - alpha_eq) exp(-(1/tau + S) dt),
    stable for any dt (also tau < dt) and never leaving [alpha_min, alpha_max]. */
-inline double mm97_alpha(double alpha, double divv, double c, double h, double dt,
-                         double alpha_min, double alpha_max, double decay)
+inline double mm97_alpha(double alpha, double divv, double c, double h, double dt, double alpha_min,
+                         double alpha_max, double decay)
 {
   const double decay_rate = decay * c / h;    // 1/tau
-  const double source = divv < 0.0 ? -divv : 0.0;
-  const double rate = decay_rate + source;
+  const double source     = divv < 0.0 ? -divv : 0.0;
+  const double rate       = decay_rate + source;
   if (!(rate > 0.0)) return alpha;
   const double eq = (alpha_min * decay_rate + source * alpha_max) / rate;
   return eq + (alpha - eq) * std::exp(-rate * dt);
@@ -63,7 +63,7 @@ inline double mm97_alpha(double alpha, double divv, double c, double h, double d
      xi = (div v)^2 / ((div v)^2 + |curl v|^2)   (0 where both vanish) */
 inline double cd10_limiter(double divv, double curlv)
 {
-  const double d2 = divv * divv;
+  const double d2    = divv * divv;
   const double denom = d2 + curlv * curlv;
   return denom > 0.0 ? d2 / denom : 0.0;
 }
@@ -79,11 +79,11 @@ inline double cd10_limiter(double divv, double curlv)
 inline double cd10_local_alpha(double divv, double ddivv_dt, double xi, double h, double vsig,
                                double alpha_max)
 {
-  const double a = divv < 0.0 && ddivv_dt < 0.0 ? -xi * ddivv_dt : 0.0;
+  const double a       = divv < 0.0 && ddivv_dt < 0.0 ? -xi * ddivv_dt : 0.0;
   const double support = 2.0 * h;
-  const double q = support * support * a;
-  const double v = 0.5 * vsig;
-  const double denom = v * v + q;
+  const double q       = support * support * a;
+  const double v       = 0.5 * vsig;
+  const double denom   = v * v + q;
   return denom > 0.0 ? alpha_max * q / denom : 0.0;
 }
 
@@ -100,9 +100,9 @@ inline double cd10_alpha(double alpha, double alpha_loc, double h, double vsig, 
 }
 
 struct Viscosity {
-  double alpha = 1.0;    // alpha of Pi_ij (0 switches the viscosity off)
-  double beta = 3.0;     // signal-velocity beta
-  bool balsara = true;   // alpha_ij multiplied by (B_i + B_j)/2
+  double alpha = 1.0;     // alpha of Pi_ij (0 switches the viscosity off)
+  double beta  = 3.0;     // signal-velocity beta
+  bool balsara = true;    // alpha_ij multiplied by (B_i + B_j)/2
   // time-dependent alpha_i in [alpha_min, alpha_max], decaying with the decay
   // constant (C of mm97, l of cd10)
   AlphaEvolution evolution = AlphaEvolution::NONE;
@@ -118,11 +118,11 @@ struct Viscosity {
     if (e == AlphaEvolution::MM97) {    // Morris & Monaghan 1997; Rosswog et al. 2000
       alpha_min = 0.1;
       alpha_max = 1.0;
-      decay = 0.1;
+      decay     = 0.1;
     } else if (e == AlphaEvolution::CD10) {    // Cullen & Dehnen 2010
       alpha_min = 0.0;
       alpha_max = 2.0;
-      decay = 0.05;
+      decay     = 0.05;
     }
   }
 
@@ -150,8 +150,7 @@ struct Viscosity {
   }
 
   // Pi_ij for a pair with w_ij = v_ij . r_ij / r (0 if receding)
-  double pi_ij(double ci, double cj, double w_ij, double rho_i, double rho_j,
-               double alpha_ij) const
+  double pi_ij(double ci, double cj, double w_ij, double rho_i, double rho_j, double alpha_ij) const
   {
     if (w_ij >= 0.0) return 0.0;
     const double vsig = signal_velocity(ci, cj, beta, w_ij);

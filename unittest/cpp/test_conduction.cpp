@@ -20,7 +20,7 @@ namespace {
 Conduction make(double alpha, ConductionSignal signal)
 {
   Conduction c;
-  c.alpha = alpha;
+  c.alpha  = alpha;
   c.signal = signal;
   return c;
 }
@@ -35,7 +35,7 @@ TEST(Conduction, PairRatesCancel)
 {
   const Conduction c = make(0.7, ConductionSignal::PRICE);
   const double mi = 0.3, mj = 1.9, ui = 2.5, uj = 0.4, rhoi = 1.1, rhoj = 7.3;
-  const double vsig = c.signal_speed(2.0, 1.2, rhoi, rhoj, -0.3, Units{});
+  const double vsig    = c.signal_speed(2.0, 1.2, rhoi, rhoj, -0.3, Units{});
   const double vsig_ji = c.signal_speed(1.2, 2.0, rhoj, rhoi, -0.3, Units{});
   EXPECT_EQ(vsig, vsig_ji);
   const double rij = c.pair_rate(mi, mj, ui, uj, rhoi, rhoj, vsig, 4.2);
@@ -52,10 +52,11 @@ TEST(Conduction, TheFormula)
 {
   // -alpha m_i m_j v (u_i - u_j) |gradbar W| / rhobar, rhobar = (rho_i + rho_j)/2
   const Conduction c = make(1.0, ConductionSignal::PRICE);
-  const double rate = c.pair_rate(2.0, 3.0, 5.0, 1.0, 1.0, 3.0, 0.5, 0.25);
+  const double rate  = c.pair_rate(2.0, 3.0, 5.0, 1.0, 1.0, 3.0, 0.5, 0.25);
   EXPECT_DOUBLE_EQ(rate, -1.0 * 2.0 * 3.0 * 0.5 * 4.0 * 0.25 / 2.0);
-  EXPECT_DOUBLE_EQ(make(2.0, ConductionSignal::PRICE).pair_rate(2.0, 3.0, 5.0, 1.0, 1.0, 3.0, 0.5, 0.25),
-                   2.0 * rate);
+  EXPECT_DOUBLE_EQ(
+      make(2.0, ConductionSignal::PRICE).pair_rate(2.0, 3.0, 5.0, 1.0, 1.0, 3.0, 0.5, 0.25),
+      2.0 * rate);
 }
 
 TEST(Conduction, PriceSignalVanishesInPressureEquilibrium)
@@ -100,22 +101,22 @@ const std::vector<Style> STYLES = {
 TEST(Conduction, SameRateInEveryUnitStyle)
 {
   const double L = 0.37, M = 5.1, T = 0.013;
-  const int D = 3;
+  const int D     = 3;
   const double mi = 0.2, mj = 0.5, ui = 3.0, uj = 1.0, pi = 2.0, pj = 0.5, rhoi = 1.0, rhoj = 2.0;
   const double w = -0.8, gradW = 3.3;    // speed, 1/distance^(D+1)
   for (auto signal : {ConductionSignal::PRICE, ConductionSignal::VELOCITY}) {
-    const Conduction c = make(1.0, signal);
-    const double v_lj = c.signal_speed(pi, pj, rhoi, rhoj, w, Units{});
+    const Conduction c   = make(1.0, signal);
+    const double v_lj    = c.signal_speed(pi, pj, rhoi, rhoj, w, Units{});
     const double rate_lj = c.pair_rate(mi, mj, ui, uj, rhoi, rhoj, v_lj, gradW);
     for (const auto &s : STYLES) {
       const Units units{s.mvv2e, s.ftm2v};
-      const double E = M * L * L / (s.mvv2e * T * T);
+      const double E  = M * L * L / (s.mvv2e * T * T);
       const double Ld = std::pow(L, D);
-      const double v = c.signal_speed(pi * Ld / E, pj * Ld / E, rhoi * Ld / M, rhoj * Ld / M,
-                                      w * T / L, units);
+      const double v =
+          c.signal_speed(pi * Ld / E, pj * Ld / E, rhoi * Ld / M, rhoj * Ld / M, w * T / L, units);
       EXPECT_NEAR(v, v_lj * T / L, 1e-14 * v_lj * T / L) << s.name;
-      const double rate = c.pair_rate(mi / M, mj / M, ui * M / E, uj * M / E, rhoi * Ld / M,
-                                      rhoj * Ld / M, v, gradW * Ld * L);
+      const double rate     = c.pair_rate(mi / M, mj / M, ui * M / E, uj * M / E, rhoi * Ld / M,
+                                          rhoj * Ld / M, v, gradW * Ld * L);
       const double expected = rate_lj * T / E;    // energy per time, in the style
       EXPECT_NEAR(rate, expected, 1e-14 * std::fabs(expected)) << s.name;
       EXPECT_NEAR(units.esph_rate(units.esph_rate_for_fix_sph(rate)), expected,

@@ -13,7 +13,7 @@ using SPHDI::Cosmology;
 
 namespace {
 
-constexpr double REL = 1.0e-12;
+constexpr double REL         = 1.0e-12;
 const double SCALE_FACTORS[] = {1.0e-4, 1.0e-2, 0.1, 0.5, 1.0, 3.0};
 
 void expect_rel(double got, double want, double rel, const char *what, double a)
@@ -39,7 +39,7 @@ TEST(Cosmology, EinsteinDeSitterKickIntegrals)
   const Cosmology eds(H0, 1.0, 0.0);
   const double a1 = 0.01, a2 = 1.0;
   for (double p : {0.0, 1.0, 2.0, 3.0 * (5.0 / 3.0 - 1.0), 3.0 * (1.4 - 1.0)}) {
-    const double q = 1.5 - p;
+    const double q     = 1.5 - p;
     const double exact = (std::pow(a2, q) - std::pow(a1, q)) / (q * H0);
     expect_rel(eds.kick_integral(a1, a2, p), exact, REL, "kick integral", p);
     expect_rel(eds.kick_integral(a2, a1, p), -exact, REL, "reversed kick integral", p);
@@ -80,7 +80,7 @@ TEST(Cosmology, OpenMatterOnlyTime)
     const long double al = a, oml = om, okl = ok;
     const long double exact = (std::sqrt(al * (oml + okl * al)) / okl -
                                oml / std::pow(okl, 1.5L) * std::asinh(std::sqrt(okl * al / oml))) /
-        H0;
+                              H0;
     expect_rel(open.time(a), static_cast<double>(exact), REL, "t(a)", a);
   }
 }
@@ -95,8 +95,9 @@ TEST(Cosmology, RadiationOnlyTime)
 
 TEST(Cosmology, ScaleFactorInvertsTime)
 {
-  const Cosmology models[] = {Cosmology(0.1, 1.0, 0.0, 0.0, 3.0), Cosmology(0.1, 0.3, 0.7, 0.0, 3.0),
-                              Cosmology(0.1, 0.3, 0.7, 8.4e-5, 3.0), Cosmology(1.0, 0.3, 0.0, 0.0, 3.0)};
+  const Cosmology models[] = {
+      Cosmology(0.1, 1.0, 0.0, 0.0, 3.0), Cosmology(0.1, 0.3, 0.7, 0.0, 3.0),
+      Cosmology(0.1, 0.3, 0.7, 8.4e-5, 3.0), Cosmology(1.0, 0.3, 0.0, 0.0, 3.0)};
   for (const Cosmology &c : models)
     for (double a : SCALE_FACTORS) expect_rel(c.scale_factor(c.time(a)), a, REL, "a(t(a))", a);
 }

@@ -24,15 +24,15 @@ struct OffsetSource final : CandidateSource {
     out.reserve(self());
     int n = 0;
     for (int j = 0; j < self(); j++) {
-      const auto &d = offsets[j];
+      const auto &d  = offsets[j];
       const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
       if (r >= radius) continue;
       out.index[n] = j;
-      out.r[n] = r;
-      out.xt[n] = xt[j];
+      out.r[n]     = r;
+      out.xt[n]    = xt[j];
       n++;
     }
-    out.count = n;
+    out.count  = n;
     out.radius = radius;
     asked.push_back(radius);
   }
@@ -48,7 +48,8 @@ OffsetSource cubic_lattice(double a, double reach, double scale = 1.0)
       for (int k = -m; k <= m; k++) {
         if (i == 0 && j == 0 && k == 0) continue;
         const std::array<double, 3> d = {scale * a * i, scale * a * j, scale * a * k};
-        if (std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < scale * reach) src.offsets.push_back(d);
+        if (std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < scale * reach)
+          src.offsets.push_back(d);
       }
   src.xt.assign(src.offsets.size() + 1, 1.0);
   return src;
@@ -99,16 +100,18 @@ TEST(Density, UniformLatticeConvergesToAnalyticH)
   };
   for (const Case c : {Case{50.0, 1.5e-3, 5.0e-3}, Case{400.0, 1.5e-4, 3.0e-4}}) {
     const double h_analytic = 0.5 * std::cbrt(c.nngb / unit_ball_volume(3));
-    const double hcap = 1.6 * h_analytic;
-    OffsetSource src = cubic_lattice(1.0, 2.0 * hcap + 0.5);
+    const double hcap       = 1.6 * h_analytic;
+    OffsetSource src        = cubic_lattice(1.0, 2.0 * hcap + 0.5);
     const std::vector<double> x(src.self() + 1, 1.0);
     const SmoothingTarget target{c.nngb, TOL, 0.0, hcap, 50};
     for (double start : {0.5, 0.9, 1.3, 1.6}) {
       const Solve r = solve(CUBIC, target, src, start * h_analytic, 2.0 * hcap, x);
       EXPECT_EQ(r.s.status, SmoothingStatus::CONVERGED) << "start " << start;
-      EXPECT_LE(std::fabs(measure_brute(CUBIC, src, r.s.h) - c.nngb), TOL * c.nngb) << "start " << start;
+      EXPECT_LE(std::fabs(measure_brute(CUBIC, src, r.s.h) - c.nngb), TOL * c.nngb)
+          << "start " << start;
       EXPECT_NEAR(r.s.h / h_analytic, 1.0, c.h_error) << "NNGB " << c.nngb << " start " << start;
-      EXPECT_NEAR(r.s.sums.number_density, 1.0, c.n_error) << "NNGB " << c.nngb << " start " << start;
+      EXPECT_NEAR(r.s.sums.number_density, 1.0, c.n_error)
+          << "NNGB " << c.nngb << " start " << start;
       EXPECT_LE(r.s.evaluations, 6) << "start " << start;
     }
   }
@@ -124,7 +127,8 @@ TEST(Density, SumsMatchDirectSummation)
   Candidates cand;
   src.gather(3.0, cand);
   const double h = 1.2;
-  const ParticleSums s = particle_sums(CUBIC, h, x[src.self()], 1.0, cand, {x.data(), src.xt.data()});
+  const ParticleSums s =
+      particle_sums(CUBIC, h, x[src.self()], 1.0, cand, {x.data(), src.xt.data()});
   double n = CUBIC.W(0.0, h), y = x[src.self()] * CUBIC.W(0.0, h);
   double dy = x[src.self()] * CUBIC.dWdh(0.0, h), dyt = CUBIC.dWdh(0.0, h);
   int inside = 0;
@@ -144,7 +148,8 @@ TEST(Density, SumsMatchDirectSummation)
   EXPECT_NEAR(s.measure, unit_ball_volume(3) * ipow(2.0 * h, 3) * n, 1e-12 * s.measure);
   // dN/dh against a central difference of the measure
   const double eps = 1.0e-6;
-  const double fd = (measure_brute(CUBIC, src, h + eps) - measure_brute(CUBIC, src, h - eps)) / (2 * eps);
+  const double fd =
+      (measure_brute(CUBIC, src, h + eps) - measure_brute(CUBIC, src, h - eps)) / (2 * eps);
   EXPECT_NEAR(s.dmeasure, fd, 1e-6 * std::fabs(fd));
 }
 
@@ -257,11 +262,11 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
 
   const double dt = 0.01, shrink = 1.0 - eps * dt;
   OffsetSource compressed = cubic_lattice(1.0, 4.0, shrink);
-  const double bound = std::log1p(0.05);
-  const double predicted = predicted_h(h, rate, 0.0, dt, bound);
+  const double bound      = std::log1p(0.05);
+  const double predicted  = predicted_h(h, rate, 0.0, dt, bound);
   EXPECT_NEAR(predicted / h, std::exp(-eps * dt), 1e-15);
   const Solve from_predicted = solve(CUBIC, target, compressed, predicted, 3.8, x);
-  const Solve from_old = solve(CUBIC, target, compressed, h, 3.8, x);
+  const Solve from_old       = solve(CUBIC, target, compressed, h, 3.8, x);
   EXPECT_EQ(from_predicted.s.evaluations, 1);
   EXPECT_GE(from_old.s.evaluations, 2);
   // the compressed lattice's h is shrink h (to the tolerance: dh/h <= tol/3); the
@@ -270,6 +275,6 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
   // the change of ln h is bounded, and a held h (floor, cap) has no rate
   EXPECT_DOUBLE_EQ(predicted_h(h, -100.0, 0.0, dt, bound), h / 1.05);
   SmoothingSolution held = now.s;
-  held.status = SmoothingStatus::FLOOR;
+  held.status            = SmoothingStatus::FLOOR;
   EXPECT_EQ(flow_rate_of_log_h(held, NNGB, dyt_dt), 0.0);
 }

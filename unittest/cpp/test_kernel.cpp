@@ -1,7 +1,7 @@
 // Unit tests of the SPH-DI kernels (src/SPH-DI/sphdi_kernel.h): normalisation,
 // derivatives against finite differences, the Thomas & Couchman gradient.
-#include "sphdi_kernel.h"
 #include "sphdi_formulation.h"
+#include "sphdi_kernel.h"
 #include "sphdi_units.h"
 #include "sphdi_viscosity.h"
 
@@ -19,14 +19,14 @@ namespace {
 // nodes on the spline break points
 double integral(const Kernel &k, double h)
 {
-  const int n = 20000;    // even
+  const int n       = 20000;    // even
   const double rmax = Kernel::support * h;
-  const double dr = rmax / n;
-  double sum = 0.0;
+  const double dr   = rmax / n;
+  double sum        = 0.0;
   for (int i = 0; i <= n; i++) {
-    const double r = i * dr;
+    const double r     = i * dr;
     const double shell = k.dim() == 3 ? 4.0 * SPHDI::PI * r * r : 2.0 * SPHDI::PI * r;
-    const double wgt = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    const double wgt   = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
     sum += wgt * shell * k.W(r, h);
   }
   return sum * dr / 3.0;
@@ -49,10 +49,10 @@ TEST_P(KernelTest, DerivativesMatchFiniteDifferences)
   Kernel k(type, dim, false);
   const double h = 0.8;
   for (double s = 0.05; s < 1.99; s += 0.0731) {
-    const double r = s * h;
-    const double e = 1e-6;
-    const double fd_r = (k.W(r + e, h) - k.W(r - e, h)) / (2 * e);
-    const double fd_h = (k.W(r, h + e) - k.W(r, h - e)) / (2 * e);
+    const double r     = s * h;
+    const double e     = 1e-6;
+    const double fd_r  = (k.W(r + e, h) - k.W(r - e, h)) / (2 * e);
+    const double fd_h  = (k.W(r, h + e) - k.W(r, h - e)) / (2 * e);
     const double scale = k.sigma() / std::pow(h, dim + 1);
     EXPECT_NEAR(k.dWdr(r, h), fd_r, 1e-6 * scale) << "s = " << s;
     EXPECT_NEAR(k.dWdh(r, h), fd_h, 1e-6 * scale) << "s = " << s;
@@ -74,13 +74,14 @@ TEST(ThomasCouchman, GradientConstantInsideTwoThirds)
   for (int dim : {2, 3}) {
     Kernel tc(KernelType::CUBIC, dim, true);
     Kernel exact(KernelType::CUBIC, dim, false);
-    const double h = 1.3;
+    const double h  = 1.3;
     const double g0 = tc.dWdr(1e-9 * h, h);
     EXPECT_NEAR(g0, -tc.sigma() / std::pow(h, dim + 1), 1e-15);
     for (double s = 0.0; s < 2.0 / 3.0; s += 0.01) EXPECT_DOUBLE_EQ(tc.dWdr(s * h, h), g0);
     // continuous at s = 2/3 and unchanged outside
     EXPECT_NEAR(exact.dWdr(2.0 / 3.0 * h, h), g0, 1e-14);
-    for (double s = 0.67; s < 2.0; s += 0.05) EXPECT_DOUBLE_EQ(tc.dWdr(s * h, h), exact.dWdr(s * h, h));
+    for (double s = 0.67; s < 2.0; s += 0.05)
+      EXPECT_DOUBLE_EQ(tc.dWdr(s * h, h), exact.dWdr(s * h, h));
     // W itself and dW/dh are untouched
     for (double s = 0.0; s < 2.0; s += 0.1) {
       EXPECT_DOUBLE_EQ(tc.W(s * h, h), exact.W(s * h, h));

@@ -38,7 +38,9 @@ Points random_points(int n, unsigned seed)
 std::set<int> brute_force(const Points &p, int i, double skin, bool masked)
 {
   std::set<int> out;
-  auto member = [&](int j) { return !masked || (p.mask[j] & 1); };
+  auto member = [&](int j) {
+    return !masked || (p.mask[j] & 1);
+  };
   if (!member(i)) return out;
   for (int j = 0; j < static_cast<int>(p.rows.size()); j++) {
     if (j == i || !member(j)) continue;
@@ -54,9 +56,10 @@ void expect_pairs(bool masked)
 {
   const int n = 400, nlocal = 300;    // the last 100 stand for ghost atoms
   const double skin = 0.3;
-  Points p = random_points(n, 7);
+  Points p          = random_points(n, 7);
   SPHDI::SupportNeighborList list;
-  list.build(p.rows.data(), p.radius.data(), nlocal, n, 3, skin, masked ? p.mask.data() : nullptr, 1);
+  list.build(p.rows.data(), p.radius.data(), nlocal, n, 3, skin, masked ? p.mask.data() : nullptr,
+             1);
   long long total = 0;
   for (int i = 0; i < nlocal; i++) {
     std::set<int> got(list.neighbors(i), list.neighbors(i) + list.count(i));
@@ -137,12 +140,15 @@ TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
     std::vector<double> d(n);
     for (int j = 0; j < n; j++) {
       double d2 = 0.0;
-      for (int k = 0; k < 3; k++) d2 += (m.p.storage[3 * j + k] - built_x[3 * j + k]) * (m.p.storage[3 * j + k] - built_x[3 * j + k]);
-      d[j] = std::sqrt(d2);
-      max_d = std::max(max_d, d[j]);
+      for (int k = 0; k < 3; k++)
+        d2 += (m.p.storage[3 * j + k] - built_x[3 * j + k]) *
+              (m.p.storage[3 * j + k] - built_x[3 * j + k]);
+      d[j]       = std::sqrt(d2);
+      max_d      = std::max(max_d, d[j]);
       max_excess = std::max(max_excess, m.support[j] - radius[j] + d[j]);
     }
-    for (int i = 0; i < nlocal; i++) ASSERT_NEAR(list.displacement(i, m.p.rows.data()), d[i], 1e-12);
+    for (int i = 0; i < nlocal; i++)
+      ASSERT_NEAR(list.displacement(i, m.p.rows.data()), d[i], 1e-12);
     const bool expired = max_excess + max_d > skin;
     if (expired) {
       build();

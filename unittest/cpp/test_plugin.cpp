@@ -17,9 +17,9 @@ void *open_lammps()
 
 TEST(Plugin, LoadsWithoutWarning)
 {
-  const char *log = "test_plugin_load.log";
+  const char *log    = "test_plugin_load.log";
   const char *args[] = {"sphdi_test", "-log", log, "-nocite", "-screen", "none"};
-  void *lmp = lammps_open_no_mpi(6, const_cast<char **>(args), nullptr);
+  void *lmp          = lammps_open_no_mpi(6, const_cast<char **>(args), nullptr);
   ASSERT_NE(lmp, nullptr);
   lammps_command(lmp, "plugin load " SPHDI_PLUGIN_FILE);
   lammps_close(lmp);
@@ -60,27 +60,26 @@ TEST(Plugin, UniformGasRuns)
   void *lmp = open_lammps();
   ASSERT_NE(lmp, nullptr);
   lammps_command(lmp, "plugin load " SPHDI_PLUGIN_FILE);
-  lammps_commands_string(lmp,
-                         "units lj\n"
-                         "atom_style sph\n"
-                         "lattice sc 1.0\n"
-                         "region box block 0 6 0 6 0 6\n"
-                         "create_box 1 box\n"
-                         "create_atoms 1 box\n"
-                         "mass 1 1.0\n"
-                         "set type 1 sph/e 1.5\n"
-                         "set type 1 sph/rho 1.0\n"
-                         "velocity all create 0.1 4928459 dist gaussian\n"
-                         "pair_style disph disph\n"
-                         "pair_coeff * * 1.6666666666666667\n"
-                         "fix h all disph/h 50\n"
-                         "fix integrate all sph\n"
-                         "timestep 0.01\n"
-                         "run 5 post no\n");
+  lammps_commands_string(lmp, "units lj\n"
+                              "atom_style sph\n"
+                              "lattice sc 1.0\n"
+                              "region box block 0 6 0 6 0 6\n"
+                              "create_box 1 box\n"
+                              "create_atoms 1 box\n"
+                              "mass 1 1.0\n"
+                              "set type 1 sph/e 1.5\n"
+                              "set type 1 sph/rho 1.0\n"
+                              "velocity all create 0.1 4928459 dist gaussian\n"
+                              "pair_style disph disph\n"
+                              "pair_coeff * * 1.6666666666666667\n"
+                              "fix h all disph/h 50\n"
+                              "fix integrate all sph\n"
+                              "timestep 0.01\n"
+                              "run 5 post no\n");
   ASSERT_EQ(lammps_has_error(lmp), 0);
   auto natoms = static_cast<int>(lammps_get_natoms(lmp));
   EXPECT_EQ(natoms, 216);
-  auto **f = static_cast<double **>(lammps_extract_atom(lmp, "f"));
+  auto **f      = static_cast<double **>(lammps_extract_atom(lmp, "f"));
   double sum[3] = {0, 0, 0}, asum = 0;
   for (int i = 0; i < natoms; i++)
     for (int k = 0; k < 3; k++) {

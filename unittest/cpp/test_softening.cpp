@@ -23,7 +23,7 @@ constexpr double PI = SPHDI::SOFTENING_PI;
 template <class F> double simpson(F f, double a, double b, int n)
 {
   const double dx = (b - a) / n;
-  double sum = f(a) + f(b);
+  double sum      = f(a) + f(b);
   for (int i = 1; i < n; i++) sum += (i % 2 ? 4.0 : 2.0) * f(a + i * dx);
   return sum * dx / 3.0;
 }
@@ -69,7 +69,7 @@ TEST(Softening, ForceIsMinusGradientOfPotential)
 {
   const double h = 0.9;
   for (double r = 0.013; r < 1.3 * h; r += 0.0377) {
-    const double e = 1e-6 * h;
+    const double e    = 1e-6 * h;
     const double dSdr = (SplineSoftening::S(r + e, h) - SplineSoftening::S(r - e, h)) / (2 * e);
     EXPECT_NEAR(SplineSoftening::K(r, h), -dSdr / r, 1e-7 * SplineSoftening::K(r, h)) << r;
   }
@@ -81,9 +81,10 @@ TEST(Softening, DensityIsTheCubicKernel)
   const Kernel cubic(KernelType::CUBIC, 3, false);
   const double h = 0.8;
   for (double r = 0.02; r < h; r += 0.0531) {
-    const double e = 1e-6;
+    const double e  = 1e-6;
     const double dM = (SplineSoftening::enclosed_fraction(r + e, h) -
-                       SplineSoftening::enclosed_fraction(r - e, h)) / (2 * e);
+                       SplineSoftening::enclosed_fraction(r - e, h)) /
+                      (2 * e);
     EXPECT_NEAR(dM, 4.0 * PI * r * r * cubic.W(r, 0.5 * h), 1e-6) << r;
   }
   EXPECT_NEAR(SplineSoftening::enclosed_fraction(h * (1 - 1e-12), h), 1.0, 1e-10);
@@ -95,8 +96,11 @@ TEST(Softening, PotentialOfTheSpreadMass)
   const Kernel cubic(KernelType::CUBIC, 3, false);
   const double h = 1.7;
   for (double r : {0.0, 0.1, 0.5, 0.85, 1.2, 1.69}) {
-    const double outer = simpson([&](double s) { return 4.0 * PI * s * cubic.W(s, 0.5 * h); },
-                                 r, h, 4000);
+    const double outer = simpson(
+        [&](double s) {
+          return 4.0 * PI * s * cubic.W(s, 0.5 * h);
+        },
+        r, h, 4000);
     const double inner = r > 0 ? SplineSoftening::enclosed_fraction(r, h) / r : 0.0;
     EXPECT_NEAR(SplineSoftening::S(r, h), inner + outer, 1e-10) << r;
   }
@@ -120,15 +124,14 @@ TEST(EwaldSplit, LongRangeForceIsMinusGradient)
   for (double r = 0.004; r < 3.0; r += 0.0613) {
     const double e = 1e-6;
     const double d = (EwaldSplit::S_long(r + e, g) - EwaldSplit::S_long(r - e, g)) / (2 * e);
-    EXPECT_NEAR(EwaldSplit::K_long(r, g), -d / r, 1e-7 * std::fabs(EwaldSplit::K_long(0, g)))
-        << r;
+    EXPECT_NEAR(EwaldSplit::K_long(r, g), -d / r, 1e-7 * std::fabs(EwaldSplit::K_long(0, g))) << r;
   }
 }
 
 TEST(EwaldSplit, SeriesMatchesClosedFormAtSwitch)
 {
-  const double g = 1.0;
-  const double x = 0.1;
+  const double g     = 1.0;
+  const double x     = 0.1;
   const double below = EwaldSplit::K_long(x * (1 - 1e-12), g);
   const double above = EwaldSplit::K_long(x * (1 + 1e-12), g);
   EXPECT_NEAR(below, above, 1e-12 * above);

@@ -40,7 +40,7 @@ TEST(TimeBins, BinOfAStepLimit)
     if (k < 10) EXPECT_EQ(bins.bin_for(std::nextafter(exact, 0.0), dt_max), k + 1) << "just below";
     // the step of the bin never exceeds the limit, and the next larger one would
     const double limit = exact * 1.37;
-    const int b = bins.bin_for(limit, dt_max);
+    const int b        = bins.bin_for(limit, dt_max);
     EXPECT_LE(TimeBins::dt(b, dt_max), limit);
     EXPECT_GT(TimeBins::dt(b - 1, dt_max), limit);
   }
@@ -56,11 +56,12 @@ TEST(TimeBins, BinOfAStepLimit)
 
 TEST(TimeBins, ActivityOverOneLargestStep)
 {
-  const int deepest = 6;
+  const int deepest  = 6;
   const IntTime fine = TimeBins::ticks(deepest);
   for (int k = 0; k <= deepest; ++k) {
     int active = 0;
-    for (IntTime n = fine; n <= TimeBins::TICKS_PER_MAX; n += fine) active += TimeBins::is_active(n, k);
+    for (IntTime n = fine; n <= TimeBins::TICKS_PER_MAX; n += fine)
+      active += TimeBins::is_active(n, k);
     EXPECT_EQ(active, 1 << k) << "bin " << k;
   }
 }
@@ -105,10 +106,10 @@ TEST(TimeBins, ScheduleWithAMovingShock)
   const int N = 64, levels = 2;
   const TimeBins bins(12);
   const double dt_max = 1.0;
-  auto wanted = [&](int i, double t) {
+  auto wanted         = [&](int i, double t) {
     const double shock = std::fmod(3.7 * t, double(N));    // position on the ring
-    double d = std::fabs(i - shock);
-    d = std::min(d, N - d);
+    double d           = std::fabs(i - shock);
+    d                  = std::min(d, N - d);
     return dt_max * (d < 1.5 ? 1.0 / 256.0 : 0.9);
   };
   std::vector<int> bin(N);
@@ -122,7 +123,7 @@ TEST(TimeBins, ScheduleWithAMovingShock)
   for (int i = 0; i < N; ++i) bin[i] = TimeBins::limited_bin(bin[i], neighbor_max(i), levels);
   for (int i = 0; i < N; ++i) end[i] = TimeBins::ticks(bin[i]);
 
-  IntTime n = 0;
+  IntTime n    = 0;
   long updates = 0, ticks_seen = 0;
   while (n < 20 * TimeBins::TICKS_PER_MAX) {
     int deepest = 0;
@@ -140,7 +141,7 @@ TEST(TimeBins, ScheduleWithAMovingShock)
     }
     for (int i : active) {
       const int own = bins.bin_for(wanted(i, t), dt_max);
-      bin[i] = bins.next_bin(own, n);
+      bin[i]        = bins.next_bin(own, n);
       ASSERT_LE(TimeBins::dt(bin[i], dt_max), wanted(i, t)) << "a step above the particle's limit";
     }
     // the limiter, for the active particles and by waking up the inactive ones
@@ -149,7 +150,7 @@ TEST(TimeBins, ScheduleWithAMovingShock)
         const int need = TimeBins::limited_bin(bin[i], neighbor_max(i), levels);
         if (need == bin[i]) continue;
         const bool is_active = end[i] == n;
-        bin[i] = need;
+        bin[i]               = need;
         if (!is_active) {
           const IntTime woken = TimeBins::woken_step_end(n, need);
           ASSERT_LE(woken, end[i]) << "a wake-up may only shorten a step";

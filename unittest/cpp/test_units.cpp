@@ -66,9 +66,9 @@ TEST(Units, ThermalEnergyBalancesKineticEnergy)
   const double m = 2.5, v = 0.7, f = -1.3, dt = 1e-3;
   for (const auto &s : STYLES) {
     const Units units{s.mvv2e, s.ftm2v};
-    const double dv = s.ftm2v * f / m * dt;
+    const double dv    = s.ftm2v * f / m * dt;
     const double vmean = v + 0.5 * dv;
-    const double dke = s.mvv2e * m * dv * vmean;    // mvv2e m ((v+dv)^2 - v^2) / 2
+    const double dke   = s.mvv2e * m * dv * vmean;    // mvv2e m ((v+dv)^2 - v^2) / 2
     const double desph = dt * units.esph_rate(units.esph_rate_for_fix_sph(-f * vmean));
     EXPECT_NEAR(dke + desph, 0.0, 1e-12 * std::fabs(dke)) << s.name;
   }

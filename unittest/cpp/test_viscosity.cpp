@@ -37,7 +37,7 @@ TEST(MM97, ExactStepMatchesTheOdeWithFrozenCoefficients)
   for (double divv : {-3.0, -0.2, 0.0, 1.5}) {
     for (double alpha0 : {0.1, 0.5, 1.0}) {
       const double step = SPHDI::mm97_alpha(alpha0, divv, 2.0, 0.05, 0.03, 0.1, 1.0, 0.1);
-      const double ref = mm97_rk4(alpha0, divv, 2.0, 0.05, 0.03, 0.1, 1.0, 0.1, 2000);
+      const double ref  = mm97_rk4(alpha0, divv, 2.0, 0.05, 0.03, 0.1, 1.0, 0.1, 2000);
       EXPECT_NEAR(step, ref, 1e-12) << divv << " " << alpha0;
     }
   }
@@ -120,7 +120,7 @@ TEST(Viscosity, Defaults)
 TEST(Viscosity, PairAlpha)
 {
   Viscosity v;
-  v.alpha = 0.7;
+  v.alpha   = 0.7;
   v.balsara = false;
   EXPECT_DOUBLE_EQ(v.pair_alpha(5.0, 9.0, 0.1, 0.3), 0.7);    // constant
   v.balsara = true;
@@ -138,7 +138,8 @@ TEST(Viscosity, AdvanceDispatches)
   EXPECT_DOUBLE_EQ(v.advance(0.5, -2.0, 0.3, 0.0, 1.5, 3.0, 0.1, 0.01),
                    SPHDI::mm97_alpha(0.5, -2.0, 1.5, 0.1, 0.01, 0.1, 1.0, 0.1));
   v.set_evolution(AlphaEvolution::CD10);
-  const double loc = SPHDI::cd10_local_alpha(-2.0, -40.0, SPHDI::cd10_limiter(-2.0, 0.3), 0.1, 3.0, 2.0);
+  const double loc =
+      SPHDI::cd10_local_alpha(-2.0, -40.0, SPHDI::cd10_limiter(-2.0, 0.3), 0.1, 3.0, 2.0);
   EXPECT_DOUBLE_EQ(v.advance(0.5, -2.0, 0.3, -40.0, 1.5, 3.0, 0.1, 0.01),
                    SPHDI::cd10_alpha(0.5, loc, 0.1, 3.0, 0.01, 0.0, 0.05));
 }
