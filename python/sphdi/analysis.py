@@ -686,7 +686,8 @@ def clustering(snap, n_grid, overdensity=10.0):
     (nan while the densities are uniform) and the mean temperature of the gas
     above ``overdensity`` times its mean density over that of the gas below the
     mean (means, not medians: DISPH gives cold particles next to hot ones too high
-    a density, see doc/cosmology.md)."""
+    a density, see doc/cosmology.md), and the median temperature of the gas below
+    the mean density."""
     from . import cosmo_scenes, units
 
     box = float(snap.box[0])
@@ -703,4 +704,6 @@ def clustering(snap, n_grid, overdensity=10.0):
     result["dense_over_thin_temperature"] = (float(np.mean(temperature[dense]) / np.mean(temperature[thin]))
                                              if dense.any() and thin.any() else float("nan"))
     result["dense_fraction"] = float(dense.mean())
+    # the gas below the mean density: the voids, which only cool adiabatically
+    result["thin_median_temperature"] = float(np.median(temperature[thin])) if thin.any() else float("nan")
     return result

@@ -2,6 +2,7 @@
 // rates cancel (thermal energy conserved pair by pair), heat flows from hot to cold,
 // Price's signal speed vanishes in pressure equilibrium, and the rate is the same
 // physical rate in every LAMMPS unit style.
+#include "lammps_unit_styles.h"
 #include "sphdi_conduction.h"
 
 #include <gtest/gtest.h>
@@ -78,21 +79,7 @@ TEST(Conduction, VelocitySignalIsTheApproachSpeed)
   EXPECT_EQ(c.signal_speed(2.0, 1.0, 1.0, 1.0, 0.0, Units{}), 0.0);
 }
 
-// the constants of LAMMPS' unit styles (as in test_units.cpp)
-struct Style {
-  std::string name;
-  double mvv2e, ftm2v;
-};
-const std::vector<Style> STYLES = {
-    {"lj", 1.0, 1.0},
-    {"real", 2390.0573615334906, 0.00041839999997254776},
-    {"metal", 0.00010364269, 9648.533823273016},
-    {"si", 1.0, 1.0},
-    {"cgs", 1.0, 1.0},
-    {"electron", 1.06657236, 0.937582899},
-    {"micro", 1.0, 1.0},
-    {"nano", 1.0, 1.0},
-};
+const std::vector<UnitStyle> &STYLES = LAMMPS_UNIT_STYLES;
 
 // a pair given in lj units, expressed in a style whose distance, mass and time
 // units are L, M, T lj units (energy unit E = M L^2 / (mvv2e T^2)): the energy rate

@@ -3,6 +3,7 @@
 // the sound speed of a gas converts like a speed, the viscosity's Pi like a
 // specific energy, and the thermal energy fix sph integrates changes exactly as
 // the kinetic energy of the same forces does (total energy conserved).
+#include "lammps_unit_styles.h"
 #include "sphdi_units.h"
 
 #include <gtest/gtest.h>
@@ -15,21 +16,7 @@ using SPHDI::Units;
 
 namespace {
 
-struct Style {
-  std::string name;
-  double mvv2e, ftm2v;
-};
-
-const std::vector<Style> STYLES = {
-    {"lj", 1.0, 1.0},
-    {"real", 2390.0573615334906, 0.00041839999997254776},
-    {"metal", 0.00010364269, 9648.533823273016},
-    {"si", 1.0, 1.0},
-    {"cgs", 1.0, 1.0},
-    {"electron", 1.06657236, 0.937582899},
-    {"micro", 1.0, 1.0},
-    {"nano", 1.0, 1.0},
-};
+const std::vector<UnitStyle> &STYLES = LAMMPS_UNIT_STYLES;
 
 TEST(Units, EveryLammpsStyleIsConsistent)
 {

@@ -1,19 +1,19 @@
 """The small Lambda-CDM box with gas and dark matter (sphdi.lcdm).
 
-One run: 2 x 16^3 particles (gas + dark matter on offset grids, 2LPT at z = 49, the
+One run: 2 x 32^3 particles (gas + dark matter on offset grids, 2LPT at z = 49, the
 package's Planck-like flat Lambda-CDM, box 50 Mpc/h), DISPH with viscosity, PPPM
-gravity, fix disph/cosmo to z = 0 without intervention: 275 steps, 22 s of CPU
-(2.5 minutes of wall time on a loaded 2-core machine).  The 2 x 32^3 box of
-doc/cosmology.md needs 280 s of CPU (about 5 minutes on a free core, 37 minutes of
-wall time here), too long for the suite; `make validate` runs 2 x 64^3.
+gravity, fix disph/cosmo to z = 0 without intervention: 310 steps, about 4 minutes
+of one core (the SSPH run of doc/cosmology.md takes as long; `make validate` runs
+2 x 64^3 of both).
 
 Physics asserted: the Layzer-Irvine cosmic energy equation, with the viscous term
-of the Hubble flow, holds to 1 % of the final |W| over the whole run (0.054 %
-measured; 0.68 % without the viscous term, which the test also requires to be
+of the Hubble flow, holds to 1 % of the final |W| over the whole run (0.048 %
+measured; 0.71 % without the viscous term, which the test also requires to be
 several times larger); with a wrong a-factor on W it fails by more than 10 %; the
 dark-matter density variance grows as the linear growth factor squared while the
-16^3 grid is linear (to z = 3), then faster; the gas follows the dark matter; the
-gas in halos is hotter than that of the voids by orders of magnitude; the snapshots
+mesh of two spacings is linear (to z = 3), then faster; the gas follows the dark matter; the
+gas in halos is hotter than that of the voids by orders of magnitude, and the voids
+are below 1 K; the snapshots
 open in swiftsimio and yt with the dump's values in their units (Temperatures in K);
 a restart mid-run continues the gas + dark-matter box bit for bit.
 """
@@ -23,7 +23,7 @@ import pytest
 from sphdi import analysis, cosmo_scenes, lammps_data, lcdm, snapshots, units
 from sphdi.cosmology import Cosmology
 
-N = 16
+N = 32
 OUTPUTS = (3.0, 1.0, 0.0)
 
 
@@ -43,7 +43,7 @@ def test_layzer_irvine_energy_equation_holds_to_one_percent_of_w(box):
     # the H term is not small (0.4 |W| here): without it the check would fail by far
     assert abs(li["integral"][-1]) > 0.25 * abs(li["W"][-1])
     # the viscous term is what closes the equation once the gas shocks: without it
-    # the residual is several times larger (0.68 % against 0.054 % measured)
+    # the residual is several times larger (0.71 % against 0.048 % measured)
     assert li["violation_without_viscosity"] > 3 * li["violation"]
     assert min(li["V_visc"]) > -1e-3 * abs(li["W"][-1])     # a virial of repulsive forces
 
@@ -81,8 +81,10 @@ def test_gas_in_halos_is_hotter_than_in_voids(box):
     _, result = box
     cl = result["clustering"]["0"]
     assert cl["dense_over_thin_temperature"] > 50     # 190 measured (mean temperatures)
-    # the voids kept cooling adiabatically from 45 K at z = 49: below 1 K at z = 0
-    assert cl["median_temperature"] < 1.0
+    # the voids (the gas below the mean density) kept cooling adiabatically from 45 K
+    # at z = 49: below 1 K at z = 0 (over all the gas the median is 2.5e3 K at 2 x 32^3,
+    # where more of the gas has gone through shocks)
+    assert cl["thin_median_temperature"] < 1.0
 
 
 def test_snapshots_open_in_swiftsimio_and_yt_with_their_units(box):
