@@ -680,7 +680,7 @@ template <SPHDI::KernelType T, bool TC92>
 double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
 {
   const SPHDI::Viscosity &visc = pair->viscosity();
-  const bool need_balsara      = visc.active() && visc.balsara;
+  const bool need_balsara      = visc.uses_balsara();
   // div v and curl v for the Balsara factor and the time-dependent alpha
   const bool need_switch = need_balsara || visc.time_dependent();
   const bool need_vsig = want_signal_velocity != 0 || visc.evolution == SPHDI::AlphaEvolution::CD10;
@@ -763,7 +763,7 @@ void FixDISPHH::advance_alpha(int nlocal, bool in_setup)
 int FixDISPHH::sums_per_atom() const
 {
   const SPHDI::Viscosity &visc = pair->viscosity();
-  return 3 + (visc.active() && visc.balsara ? 1 : 0) + (visc.time_dependent() ? 1 : 0);
+  return 3 + (visc.uses_balsara() ? 1 : 0) + (visc.time_dependent() ? 1 : 0);
 }
 
 /* the starting point of this step's solve: h moved along the flow with the rate
@@ -788,8 +788,7 @@ void FixDISPHH::compute_sums()
   const GasTest gas = gas_test();
   check_particle_state();
   SolvePass settings;
-  settings.velocity_needed = predict || want_signal_velocity ||
-                             (pair->viscosity().active() && pair->viscosity().balsara) ||
+  settings.velocity_needed = predict || want_signal_velocity || pair->viscosity().uses_balsara() ||
                              pair->viscosity().time_dependent();
   // the setup of a run starts from the h it is given (a run that continues the
   // saved state then repeats its last solve), a minimisation moves no particle
@@ -979,7 +978,7 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
   count_in_run(illconditioned_run, above, [&] {
     return fmt::format("Fix disph/h: {} particles have a DISPH volume element with 1/(n dV) up "
                        "to {:.3g} > kappamax = {} at step {} (cold particles next to hot ones); "
-                       "use pair_style disph disph exponent 0.1 (or ssph)",
+                       "use pair_style disph disph exponent auto 100 (or exponent 0.1, or ssph)",
                        above, kappa_now, kappamax, update->ntimestep);
   });
 }
@@ -1210,7 +1209,7 @@ int FixDISPHH::pack_forward_comm(int n, int *list_, double *buf, int, int *)
       }
       return m;
     }
-    const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
+    const bool with_switch = pair->viscosity().uses_balsara();
     const bool with_alpha  = pair->viscosity().time_dependent();
     for (int k = 0; k < n; k++) {
       const int j = list_[k];
@@ -1252,7 +1251,7 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
       }
       return;
     }
-    const bool with_switch = pair->viscosity().active() && pair->viscosity().balsara;
+    const bool with_switch = pair->viscosity().uses_balsara();
     const bool with_alpha  = pair->viscosity().time_dependent();
     for (int i = first; i < last; i++) {
       if (!gas(i)) continue;

@@ -109,6 +109,8 @@ struct Viscosity {
   double alpha_min = 0.0, alpha_max = 0.0, decay = 0.0;
 
   bool active() const { return alpha > 0.0; }
+  // the Balsara factor enters alpha_ij (switch balsara, or mm97 balsara yes)
+  bool uses_balsara() const { return active() && balsara; }
   bool time_dependent() const { return active() && evolution != AlphaEvolution::NONE; }
 
   // the literature defaults of a time-dependent switch
