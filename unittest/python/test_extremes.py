@@ -222,7 +222,7 @@ def test_ill_conditioned_disph_volume_element_warns(out):
         assert above > 0 and kappa.max() > 1e5
         assert any(re.search(rf"WARNING: Fix disph/h: {above} particles have a DISPH volume element with "
                              r"1/\(n dV\) up to \S+ > kappamax = 100 at step 0 \(cold particles next to hot "
-                             r"ones\); use pair_style disph disph exponent 0.1 \(or ssph\)", w) for w in found), found
+                             r"ones\); use pair_style disph disph exponent auto 100 \(or exponent 0.1, or ssph\)", w) for w in found), found
 
 
 def test_pairing_instability(out):
