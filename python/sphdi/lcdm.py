@@ -48,7 +48,8 @@ ENERGY_COLUMNS = ("step", "time", "a", "K", "E_gas", "W_pair", "W_kspace", "P_di
 class Options:
     """How the box is run: viscosity (alpha, beta), fix disph/h's neighbor number,
     fix disph/cosmo's dlna, cfl and accel, gravity's softening and real-space cutoff
-    in mean spacings, the PPPM accuracy and mesh per particle per axis, MPI ranks."""
+    in mean spacings, the PPPM accuracy and mesh per particle per axis, MPI ranks,
+    and more pair disph keywords (``pair_extra``, e.g. "exponent auto 100")."""
 
     alpha: float = 1.0
     beta: float = 2.0
@@ -61,6 +62,7 @@ class Options:
     pppm_accuracy: float = 1e-4
     mesh_per_particle: int = 2
     nprocs: int = 1
+    pair_extra: str = ""
 
 
 def _num(value):
@@ -79,6 +81,8 @@ def input_script(scene, formulation, outputs, options, data_file="ics.data"):
     n, box, gamma = meta["n_per_species"], meta["box_size"], scene.gamma
     spacing = box / n
     words = ("ssph " if formulation == "ssph" else "") + f"viscosity {_num(options.alpha)} {_num(options.beta)}"
+    if options.pair_extra:
+        words += " " + options.pair_extra
     pair_style = (f"pair_style hybrid/overlay disph {words} grav/long {_num(units.G)} "
                   f"{_num(options.softening * spacing)} {_num(options.cutoff * spacing)}")
     mesh = options.mesh_per_particle * n
@@ -265,11 +269,12 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--dlna", type=float, default=Options.dlna)
     parser.add_argument("--accel", type=float, default=Options.accel)
+    parser.add_argument("--pair-extra", default="", help="more pair disph keywords, e.g. 'exponent auto 100'")
     parser.add_argument("--np", type=int, default=1, help="MPI ranks")
     parser.add_argument("--out", default="out/lcdm")
     parser.add_argument("--figures", help="directory of the figures (e.g. doc/figures/cosmology)")
     args = parser.parse_args(argv)
-    options = Options(dlna=args.dlna, accel=args.accel, nprocs=args.np)
+    options = Options(dlna=args.dlna, accel=args.accel, nprocs=args.np, pair_extra=args.pair_extra)
     results = {}
     for formulation in args.formulation:
         results[formulation] = run(os.path.join(args.out, f"{formulation}_n{args.n}"), n=args.n,
