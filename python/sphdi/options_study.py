@@ -1,31 +1,43 @@
 """What the accuracy options of pair disph buy, measured on small cases.
 
-    python -m sphdi.options_study {sedov,contact,sod,kh} [--out out/options] [--n N]
+    python -m sphdi.options_study {sedov,contact,sod,kh} [--set accuracy|switches] [--out out/options] [--n N]
 
 Each study runs its cases through the drivers of :mod:`sphdi.extremes` (3-D Sedov
 blast, equal-mass high-contrast contact) or :mod:`sphdi.validate` (3-D Sod tube, the
-sharp 4:1 Kelvin-Helmholtz test in 2-D) once per pair disph option set of
-:data:`OPTIONS`, and prints a markdown table of the numbers the docs quote
-(doc/stability.md, "Strong shocks and contacts: the options measured";
-doc/validation.md, "Artificial conduction").  Each run is a few seconds to ~2 min.
+sharp 4:1 Kelvin-Helmholtz test in 2-D) once per pair disph option set of the
+chosen list of :data:`OPTIONS`, and prints a markdown table of the numbers the docs
+quote: the set *accuracy* (conduction, energy exponents; doc/stability.md, "Strong
+shocks and contacts: the options measured"; doc/validation.md, "Artificial
+conduction") and the set *switches* (the viscosity switches none, balsara, mm97,
+cd10 of DISPH; doc/validation.md, "Viscosity switches").  Each run is a few seconds
+to ~2 min.
 """
 import argparse
 import json
 import os
 
-# (formulation, pair disph keywords) of each study
+SWITCHES = tuple(("disph", f"switch {s}") for s in ("none", "balsara", "mm97", "cd10"))
+# (formulation, pair disph keywords) of each study, per option set
 OPTIONS = {
-    "sedov": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
-              ("disph", "exponent 0.5"), ("disph", "exponent 0.3"), ("disph", "exponent 0.2"),
-              ("disph", "exponent 0.1"), ("disph", "exponent auto 100"),
-              ("disph", "exponent 0.3 conduction 1 price"), ("disph", "exponent auto 100 conduction 1 price"),
-              ("ssph", ""), ("ssph", "conduction 1 price")),
-    "contact": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
-                ("ssph", ""), ("ssph", "conduction 1 price")),
-    "sod": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
-    "kh": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+    "accuracy": {
+        "sedov": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
+                  ("disph", "exponent 0.5"), ("disph", "exponent 0.3"), ("disph", "exponent 0.2"),
+                  ("disph", "exponent 0.1"), ("disph", "exponent auto 100"),
+                  ("disph", "exponent 0.3 conduction 1 price"), ("disph", "exponent auto 100 conduction 1 price"),
+                  ("ssph", ""), ("ssph", "conduction 1 price")),
+        "contact": (("disph", ""), ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
+                    ("ssph", ""), ("ssph", "conduction 1 price")),
+        "sod": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+        "kh": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+    },
+    # the Sedov blast also with the other switch's alpha_max: what keeps DISPH running
+    "switches": {"sedov": SWITCHES + (("disph", "switch mm97 alpha_max 2"), ("disph", "switch cd10 alpha_max 1")),
+                 "contact": SWITCHES, "sod": SWITCHES, "kh": SWITCHES},
 }
-DEFAULT_N = {"sedov": 32, "contact": 48, "sod": 48, "kh": 32}
+DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32},
+             "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32}}
+# the contacts of each set: (density ratio, resolution as a fraction of n), and their end
+CONTACTS = {"accuracy": (((10, 1), (100, 2)), 1.0), "switches": (((10, 1),), 0.5)}
 
 
 def _label(scheme, extra):
@@ -36,11 +48,11 @@ def _g(value):
     return "" if value is None else f"{value:.3g}"
 
 
-def sedov(n, out):
+def sedov(n, out, option_set):
     """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
     from . import extremes
     rows = []
-    for scheme, extra in OPTIONS["sedov"]:
+    for scheme, extra in OPTIONS[option_set]["sedov"]:
         rec = extremes.sedov_case(3, n, scheme, extra, out)
         num = rec["numbers"]
         rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
@@ -51,32 +63,35 @@ def sedov(n, out):
     return head, rows
 
 
-def contact(n, out):
-    """The equal-mass square at density ratios 10 (n outside) and 100 (n/2)."""
+def contact(n, out, option_set):
+    """The equal-mass square at the density ratios of the set (accuracy: 10 with n
+    outside and 100 with n/2, to t = 1; switches: 10 with n, to t = 0.5)."""
     from . import extremes
     rows = []
-    for ratio, size in ((10, n), (100, n // 2)):
-        for scheme, extra in OPTIONS["contact"]:
-            rec = extremes.contact_case(size, ratio, "spacing", scheme, out, pair_extra=extra)
+    ratios, t_end = CONTACTS[option_set]
+    for ratio, fraction in ratios:
+        for scheme, extra in OPTIONS[option_set]["contact"]:
+            rec = extremes.contact_case(n // fraction, ratio, "spacing", scheme, out, t_end=t_end, pair_extra=extra)
             num = rec["numbers"]
-            rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")), _g(num.get("blip t=1")),
-                         _g(num.get("corner retention")), _g(num.get("v_rms/c_out")), f"{rec['wall']:.0f}"])
-    head = ["ratio", "option", "blip t=0", "blip t=1", "corner retention", "v_rms/c_out", "wall [s]"]
+            rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")),
+                         _g(num.get(f"blip t={t_end:g}")), _g(num.get("corner retention")),
+                         _g(num.get("v_rms/c_out")), f"{rec['wall']:.0f}"])
+    head = ["ratio", "option", "blip t=0", f"blip t={t_end:g}", "corner retention", "v_rms/c_out", "wall [s]"]
     return head, rows
 
 
-def _validation_rows(study, out, run, row):
-    """One row per option of ``study``: ``run(scheme, {"extra_pair": keywords},
-    out_dir)`` gives the record of :mod:`sphdi.validate`, ``row(label, record)`` its cells."""
+def _validation_rows(study, option_set, out, run, row):
+    """One row per option of ``study`` in ``option_set``: ``run(scheme, {"extra_pair":
+    keywords}, out_dir)`` gives the record of :mod:`sphdi.validate`, ``row(record)`` its cells."""
     rows = []
-    for scheme, extra in OPTIONS[study]:
+    for scheme, extra in OPTIONS[option_set][study]:
         label = _label(scheme, extra)
         rec = run(scheme, {"extra_pair": extra}, os.path.join(out, label.replace(" ", "_")))
         rows.append([label] + row(rec))
     return rows
 
 
-def sod(n, out):
+def sod(n, out, option_set):
     """The 3-D Sod tube (gamma 1.4, glass, t = 0.2) at n_left = n."""
     from . import validate
 
@@ -89,10 +104,10 @@ def sod(n, out):
             [f"{rec.get('wall', 0):.0f}"]
 
     head = ["option", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "energy error", "wall [s]"]
-    return head, _validation_rows("sod", out, run, row)
+    return head, _validation_rows("sod", option_set, out, run, row)
 
 
-def kh(n, out):
+def kh(n, out, option_set):
     """The sharp 4:1 Kelvin-Helmholtz test in 2-D (glass), to 2 tau_KH."""
     from . import validate
 
@@ -108,7 +123,7 @@ def kh(n, out):
 
     head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
             "wall [s]"]
-    return head, _validation_rows("kh", out, run, row)
+    return head, _validation_rows("kh", option_set, out, run, row)
 
 
 STUDIES = {"sedov": sedov, "contact": contact, "sod": sod, "kh": kh}
@@ -122,12 +137,14 @@ def markdown(head, rows):
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m sphdi.options_study", description=__doc__.split("\n\n")[0])
     parser.add_argument("study", choices=sorted(STUDIES))
+    parser.add_argument("--set", default="accuracy", choices=sorted(OPTIONS), dest="option_set",
+                        help="the list of options compared (default accuracy)")
     parser.add_argument("--out", default="out/options")
     parser.add_argument("--n", type=int, default=None, help="resolution (default: %s)" % DEFAULT_N)
     args = parser.parse_args(argv)
-    n = args.n or DEFAULT_N[args.study]
-    out = os.path.join(args.out, f"{args.study}_n{n}")
-    head, rows = STUDIES[args.study](n, out)
+    n = args.n or DEFAULT_N[args.option_set][args.study]
+    out = os.path.join(args.out, f"{args.option_set}_{args.study}_n{n}")
+    head, rows = STUDIES[args.study](n, out, args.option_set)
     text = markdown(head, rows)
     print(text)
     with open(os.path.join(out, "table.json"), "w") as fh:
