@@ -92,19 +92,25 @@ def test_sod_errors_conservation_and_convergence(sod_records):
 
 def test_kh_seed_2d_disph_keeps_more_of_the_mode_than_ssph(kh_records):
     """In the sharp 4:1 KH setup (2-D, n = 32) SSPH's surface tension damps the
-    seeded mode more than DISPH does: at 1 tau_KH and at 2 tau_KH DISPH's mode
-    amplitude is the larger one.  The report's stronger forms (DISPH 2x SSPH at
-    2 tau; DISPH >= 2 M(0) and 10x SSPH at 1 tau) depend at this size on the
-    initial particle noise, so they are claims of make validate, not asserted
-    here: at 1 tau DISPH / SSPH was 0.54 / 0.31, 1.34 / 0.36 and 1.43 / 0.28 M(0)
-    on glass seeds 0 / 1 / 2 and 0.41 / 0.21 on the current default glass; at
-    2 tau 1.48 / 0.41 on that glass, 0.63 / 0.47 on the earlier, under-relaxed one."""
+    seeded mode more than DISPH does: at 1 tau_KH DISPH's mode amplitude is the
+    larger one, and so is its mean over the second tau_KH (the samples every 0.1 tau
+    in (1, 2] tau).  A single sample at 2 tau is not a statistic at this size: it
+    swung from DISPH / SSPH = 0.44 / 0.55 to 1.27 / 0.46 with changes of the h solve
+    at the level of its tolerance, while the mean over the second tau stayed in
+    DISPH's favour (about 0.55 / 0.31 and 0.67 / 0.36).  The report's stronger forms
+    (DISPH 2x SSPH at 2 tau; DISPH >= 2 M(0) and 10x SSPH at 1 tau) depend at this
+    size on the initial particle noise, so they are claims of make validate, not
+    asserted here: at 1 tau DISPH / SSPH was 0.54 / 0.31, 1.34 / 0.36 and 1.43 / 0.28
+    M(0) on glass seeds 0 / 1 / 2, 0.41 / 0.21 on an earlier default glass and
+    0.36 / 0.22 on the current one."""
     d = _by(kh_records, scheme="disph")
     s = _by(kh_records, scheme="ssph")
-    print("M/M0 disph", np.round(np.array(d["M"]) / d["M0"], 2))
-    print("M/M0 ssph ", np.round(np.array(s["M"]) / s["M0"], 2))
+    m_d, m_s = np.array(d["M"]) / d["M0"], np.array(s["M"]) / s["M0"]
+    print("M/M0 disph", np.round(m_d, 2))
+    print("M/M0 ssph ", np.round(m_s, 2))
+    assert len(m_d) == len(m_s) == 21      # t = 0, 0.1, ..., 2 tau
     assert d["growth_1tau"] > s["growth_1tau"]
-    assert d["growth_2tau"] > s["growth_2tau"]
+    assert m_d[11:].mean() > m_s[11:].mean()
 
 
 # --- hydrostatic square -----------------------------------------------------------
