@@ -19,6 +19,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 
 set(SPHDI_LAMMPS_SOURCE "auto" CACHE STRING "Where LAMMPS comes from: auto, wheel or install")
 set_property(CACHE SPHDI_LAMMPS_SOURCE PROPERTY STRINGS auto wheel install)
+option(SPHDI_OPENMP "Thread the pair and fix loops with OpenMP (threads: package omp N)" ON)
 option(SPHDI_ENABLE_TESTING "Build the C++ unit tests (needs GoogleTest)" ON)
 
 include(SPHDILammps)
@@ -42,6 +43,7 @@ target_include_directories(sphdiplugin PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/S
 target_link_libraries(sphdiplugin PRIVATE sphdi::lammps)
 target_compile_definitions(sphdiplugin PRIVATE SPHDI_LAMMPS_VERSION="${SPHDI_LAMMPS_VERSION_STRING}")
 target_compile_options(sphdiplugin PRIVATE -Wall -Wextra)
+sphdi_openmp(sphdiplugin)
 # LAMMPS looks for files whose names end in "plugin.so" in LAMMPS_PLUGIN_PATH.
 set_target_properties(sphdiplugin PROPERTIES PREFIX "" SUFFIX ".so")
 if(APPLE)

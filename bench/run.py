@@ -12,6 +12,9 @@ Writes out/bench/results.json, out/bench/results.md and PNG plots.
 --compare REV_A REV_B times the cost rows of pair disph with two builds of SPH-DI
 (each commit's plugin built in its own directory; "." is this tree), the two
 interleaved within each repeat, so that a speed-up is a measured ratio.
+
+--threads times pair disph on 1 rank with 1 and 2 OpenMP threads (OMP_NUM_THREADS,
+LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
 """
 import argparse
 import dataclasses
@@ -127,12 +130,16 @@ def parse_timing(log, steps):
     return loop, loop * cpu_use / 100.0, split, builds, iterations
 
 
-def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None):
+def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None, threads=None):
     """Run ``steps`` steps of the user's run of ``scene`` with ``scheme`` (its input
-    script by :func:`sphdi.run.input_script`) with ``variant``'s SPH-DI; returns
+    script by :func:`sphdi.run.input_script`) with ``variant``'s SPH-DI, on
+    ``threads`` OpenMP threads per rank (None: as the environment says); returns
     the wall loop time, CPU time (1 rank), the split, the list builds and the mean
     h evaluations per particle and solve."""
     variant = variant or this_tree()
+    if threads is not None:
+        variant = dataclasses.replace(variant, env=dict(variant.env or os.environ,
+                                                        OMP_NUM_THREADS=str(threads)))
     os.makedirs(workdir, exist_ok=True)
     data = os.path.join(workdir, "scene.data")
     if not os.path.exists(data):
@@ -201,6 +208,44 @@ def mpi_table(out, n_left, repeats, steps, nngb):
         t1, t2 = statistics.median(loops[1]), statistics.median(loops[2])
         rows.append(dict(scheme=scheme, n=scene.n, wall_np1=t1, wall_np2=t2, speedup=t1 / t2))
     return rows
+
+
+THREADS = (1, 2)
+
+
+def thread_table(out, sizes, repeats, steps, nngb):
+    """pair disph (disph, ssph) on 1 rank with 1 and 2 OpenMP threads on the glass
+    tubes, the two interleaved within each repeat: the speed-up is the median of
+    the per-repeat ratios of the loop times, with the split of each."""
+    rows = []
+    for n_left in sizes:
+        scene = tube(n_left)
+        for scheme in ("disph", "ssph"):
+            samples = {t: [] for t in THREADS}
+            for _ in range(repeats):
+                for t in THREADS:
+                    samples[t].append(time_run(scene, scheme, f"{out}/threads/{n_left}/{scheme}/{t}",
+                                               nngb, steps, threads=t))
+            one, two = (summary(samples[t], samples[1], scene.n, steps) for t in THREADS)
+            speedup = statistics.median(a["loop"] / b["loop"] for a, b in zip(samples[1], samples[2]))
+            rows.append(dict(n=scene.n, scheme=scheme, one=one, two=two, speedup=speedup))
+    return rows
+
+
+def thread_markdown(rows, load):
+    lines = ["## OpenMP threads (1 rank)", "",
+             f"Microseconds per particle-step of the run loop (wall, medians of the repeats, 1 and "
+             f"2 threads interleaved), the speed-up (median of the per-repeat ratios 1 thread / 2 "
+             f"threads of the loop time) and the split of each (Pair; fix disph/h's h solve + sums "
+             f"and list build); load average at the end {load}.", "",
+             "| N | scheme | 1 thread us | 2 threads us | speed-up | 1: Pair, solve, list | "
+             "2: Pair, solve, list |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        split = [", ".join(f"{r[k]['split_us'][s]:.2f}" for s in ("Pair", "h solve + sums", "list build"))
+                 for k in ("one", "two")]
+        lines.append(f"| {r['n']} | {r['scheme']} | {r['one']['wall_us']:.2f} | {r['two']['wall_us']:.2f} | "
+                     f"{r['speedup']:.2f} | {split[0]} | {split[1]} |")
+    return "\n".join(lines) + "\n"
 
 
 def compare(out, revs, sizes, repeats, steps, nngb, hcp_size):
@@ -369,8 +414,9 @@ def markdown(results):
     lines += ["", "## MPI", "", "| scheme | N | 1 rank [s] | 2 ranks [s] | speed-up |", "|---|---|---|---|---|"]
     for r in results["mpi"]:
         lines.append(f"| {r['scheme']} | {r['n']} | {r['wall_np1']:.2f} | {r['wall_np2']:.2f} | {r['speedup']:.2f} |")
+    lines += ["", thread_markdown(results["threads"], results["load"])]
     e = results["neighbors"]
-    lines += ["", "## Neighbor list at a 100:1 contrast (3-D)", "",
+    lines += ["## Neighbor list at a 100:1 contrast (3-D)", "",
               f"N = {e['n']}, h ratio {e['h_ratio']:.2f}: {e['entries_per_particle']:.1f} list entries / "
               f"{e['interacting_per_particle']:.1f} interacting pairs per particle = {e['ratio']:.2f} "
               f"(a global cutoff from the largest h would give a dense particle "
@@ -454,6 +500,9 @@ def main(argv=None):
     ap.add_argument("--compare", nargs=2, metavar=("REV_A", "REV_B"),
                     help="only the cost rows of pair disph with two builds of SPH-DI (git revisions, "
                          "'.' = this tree), interleaved; writes OUT/compare.json and compare.md")
+    ap.add_argument("--threads", action="store_true",
+                    help="only the rows of pair disph on 1 and 2 OpenMP threads (1 rank), interleaved; "
+                         "writes OUT/threads.json and threads.md")
     ap.add_argument("--sizes", type=int, nargs="+", help="n_left of the glass tubes (default 24 48 192)")
     args = ap.parse_args(argv)
     out = args.out
@@ -461,6 +510,15 @@ def main(argv=None):
     # N grows as n_left at the fixed cross-section: the sizes span a factor 8 in N
     sizes = args.sizes or ([12, 24, 48] if args.quick else [24, 48, 192])
     repeats = 1 if args.quick else args.repeats
+    if args.threads:
+        rows = thread_table(out, sizes, repeats, args.steps, args.nngb)
+        with open(f"{out}/threads.json", "w") as fh:
+            json.dump(rows, fh, indent=1)
+        text = thread_markdown(rows, " ".join(f"{x:.1f}" for x in os.getloadavg()))
+        with open(f"{out}/threads.md", "w") as fh:
+            fh.write(text)
+        print(text)
+        return
     if args.compare:
         result = compare(out, args.compare, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
         load = " ".join(f"{x:.1f}" for x in os.getloadavg())
@@ -475,9 +533,11 @@ def main(argv=None):
                    steps=args.steps)
     results["cost"] = cost_table(out, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
+    results["threads"] = thread_table(out, sizes[-1:], repeats, args.steps, args.nngb)
     results["neighbors"] = neighbor_efficiency(out, 200 if args.quick else 600)
     results["pareto"] = pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64], args.nngb)
     results["square"] = square_pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64])
+    results["load"] = " ".join(f"{x:.1f}" for x in os.getloadavg())
     with open(f"{out}/results.json", "w") as fh:
         json.dump(results, fh, indent=1)
     results["reading"] = reading(results)

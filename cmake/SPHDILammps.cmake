@@ -1,6 +1,8 @@
 # sphdi_find_lammps(): defines the interface target sphdi::lammps (headers, MPI,
 # LAMMPS_SMALLBIG) and SPHDI_LAMMPS_VERSION_STRING ("22 Jul 2025"), the string that
 # LAMMPS compares with the plugin's version when it loads the plugin.
+# sphdi_openmp(target): compiles `target` with OpenMP and links it against the OpenMP
+# runtime LAMMPS itself uses, so that a run holds one runtime (one thread pool).
 
 # "2025.7.22[.x.y]" -> "22 Jul 2025"
 function(sphdi_version_string numeric out)
@@ -67,6 +69,15 @@ print(pkg); print(md.version('lammps')); print(mpi)"
   target_include_directories(sphdi::lammps INTERFACE "${_inc}" "${_mpiinc}")
   target_compile_definitions(sphdi::lammps INTERFACE LAMMPS_SMALLBIG)
   set(SPHDI_LAMMPS_LIBRARY "${_lib}" CACHE INTERNAL "liblammps used by the C++ tests")
+  # the wheel's liblammps carries its own copy of libgomp (auditwheel renames it to
+  # libgomp-<hash>.so, in lammps.libs beside the package): the plugin links that one
+  file(GLOB _gomp "${_pkg}/../lammps.libs/libgomp-*.so*")
+  set(SPHDI_OPENMP_RUNTIME "" CACHE INTERNAL "the OpenMP runtime of LAMMPS")
+  if(_gomp)
+    list(GET _gomp 0 _gomp)
+    get_filename_component(_gomp "${_gomp}" REALPATH)
+    set(SPHDI_OPENMP_RUNTIME "${_gomp}" CACHE INTERNAL "the OpenMP runtime of LAMMPS")
+  endif()
   set(SPHDI_LAMMPS_VERSION_NUMERIC "${_ver}" PARENT_SCOPE)
   message(STATUS "SPH-DI: LAMMPS ${_ver} from the Python wheel at ${_pkg}")
   set(${found} TRUE PARENT_SCOPE)
@@ -103,3 +114,31 @@ macro(sphdi_find_lammps)
   sphdi_version_string("${SPHDI_LAMMPS_VERSION_NUMERIC}" SPHDI_LAMMPS_VERSION_STRING)
   message(STATUS "SPH-DI: plugin version string '${SPHDI_LAMMPS_VERSION_STRING}'")
 endmacro()
+
+# With the wheel: -fopenmp for the code generation only, and the wheel's bundled
+# libgomp as the runtime (linking with -fopenmp would add the system libgomp, a
+# second OpenMP runtime in the same process beside the one liblammps loads). The
+# dynamic loader finds that library already loaded under its soname; the RUNPATH
+# covers a process that loads the plugin before liblammps. With an installed LAMMPS
+# (no bundled runtime): CMake's OpenMP, the system runtime LAMMPS was built with.
+function(sphdi_openmp target)
+  if(NOT SPHDI_OPENMP)
+    message(STATUS "SPH-DI: ${target} without OpenMP (SPHDI_OPENMP=OFF)")
+    return()
+  endif()
+  if(SPHDI_OPENMP_RUNTIME)
+    target_compile_options(${target} PRIVATE -fopenmp)
+    target_link_libraries(${target} PRIVATE "${SPHDI_OPENMP_RUNTIME}")
+    get_filename_component(_dir "${SPHDI_OPENMP_RUNTIME}" DIRECTORY)
+    set_target_properties(${target} PROPERTIES BUILD_RPATH "${_dir}" INSTALL_RPATH "${_dir}")
+    message(STATUS "SPH-DI: ${target} with OpenMP, runtime ${SPHDI_OPENMP_RUNTIME} (LAMMPS' own)")
+  else()
+    find_package(OpenMP COMPONENTS CXX)
+    if(OpenMP_CXX_FOUND)
+      target_link_libraries(${target} PRIVATE OpenMP::OpenMP_CXX)
+      message(STATUS "SPH-DI: ${target} with OpenMP (${OpenMP_CXX_LIB_NAMES})")
+    else()
+      message(STATUS "SPH-DI: ${target} without OpenMP (no OpenMP found)")
+    endif()
+  endif()
+endfunction()

@@ -14,6 +14,7 @@
 #include "output.h"
 #include "pair_disph.h"
 #include "sphdi_lattice.h"
+#include "sphdi_threads.h"
 #include "update.h"
 #include "utils.h"
 
@@ -518,10 +519,14 @@ void FixDISPHH::min_pre_force(int)
 void FixDISPHH::compute_weights(int nall)
 {
   // instantiated twice: for group all the test is compiled out
-  auto loops = [&](auto gas) {
+  const int nthreads = comm->nthreads;
+  auto loops         = [&](auto gas) {
     const SPHDI::Scheme &scheme = pair->scheme();
     const double *esph          = atom->esph;
     const int *type             = atom->type;
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
+#endif
     for (int j = 0; j < nall; j++) {
       if (!gas(j)) {
         x_weight[j] = xt_weight[j] = sound_speed[j] = 0.0;
@@ -541,6 +546,14 @@ void FixDISPHH::compute_weights(int nall)
   return loops(gas_test());
 }
 
+/* the threads of the solve, the sums and the list build: comm->nthreads (package omp
+   N or OMP_NUM_THREADS), at most one per particle */
+int FixDISPHH::solve_threads(int nlocal) const
+{
+  if (!SPHDI::threads_available()) return 1;
+  return std::max(1, std::min(comm->nthreads, nlocal));
+}
+
 void FixDISPHH::build_list(int nlocal, int nall)
 {
   const double start = MPI_Wtime();
@@ -554,7 +567,7 @@ void FixDISPHH::build_list(int nlocal, int nall)
                  atom->tag[i], h[i], update->ntimestep);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
   support_list.build(atom->x, list_radius, nlocal, nall, domain->dimension, neighbor->skin,
-                     gas_mask(), groupbit);
+                     gas_mask(), groupbit, solve_threads(nlocal));
   list_builds++;
   list_seconds += MPI_Wtime() - start;
 }
@@ -628,7 +641,8 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
    that grows past the radius the list is complete within has the list rebuilt and
    i solved again; then the velocity terms where they are needed and
    the rate of h along the flow the next step's solve starts from */
-SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCandidates &source)
+SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCandidates &source,
+                                            SPHDI::Candidates &candidates)
 {
   const Kernel &kern = pair->kernel();
   source.select(i);
@@ -778,6 +792,10 @@ void FixDISPHH::predict_h(int nlocal)
   const double dt    = update->dt;
   const double bound = std::log1p(list_margin);
   const GasTest gas  = gas_test();
+  const int nthreads = solve_threads(nlocal);
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
+#endif
   for (int i = 0; i < nlocal; i++)
     if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
       h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
@@ -830,20 +848,41 @@ void FixDISPHH::compute_sums()
       double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
       settings.target          = {nngb, tol, hmin, hcap, maxiter};
       settings.weights         = {x_weight, xt_weight};
-      ListCandidates source(support_list, atom->x, xt_weight);
-      for (int i = 0; i < nlocal; i++) {
-        if (!gas(i)) continue;
-        const SPHDI::SmoothingSolution s = solve_h(i, settings, source);
-        iterations += s.evaluations;
-        if (s.status == SPHDI::SmoothingStatus::CAP) {
-          local_sum[CAPPED]++;
-          local_max[H_NEEDED] = std::max(local_max[H_NEEDED], s.h_needed);
-        } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
-          local_sum[NONCONVERGED]++;
-        if (Kernel::support * h[i] > list_complete_radius(i, settings.max_displacement))
-          local_max[OUTGROWN] = 1.0;
-        local_max[HMAX] = std::max(local_max[HMAX], h[i]);
+      // the particles in contiguous chunks, one per thread; each solve is the
+      // particle's own, so h and the sums do not depend on the number of threads
+      const int nthreads = solve_threads(nlocal);
+      if (static_cast<int>(thread_candidates.size()) < nthreads) thread_candidates.resize(nthreads);
+      std::vector<bigint> chunk_sum(NSUM * nthreads, 0);
+      std::vector<double> chunk_max(NMAX * nthreads, 0.0);
+#if defined(_OPENMP)
+#  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
+#endif
+      for (int c = SPHDI::thread_index(); c < nthreads; c += SPHDI::threads_running()) {
+        ListCandidates source(support_list, atom->x, xt_weight);
+        bigint *csum = &chunk_sum[NSUM * c];
+        double *cmax = &chunk_max[NMAX * c];
+        int ibegin, iend;
+        SPHDI::chunk_range(nlocal, nthreads, c, ibegin, iend);
+        for (int i = ibegin; i < iend; i++) {
+          if (!gas(i)) continue;
+          const SPHDI::SmoothingSolution s = solve_h(i, settings, source, thread_candidates[c]);
+          csum[ITERATIONS] += s.evaluations;
+          if (s.status == SPHDI::SmoothingStatus::CAP) {
+            csum[CAPPED]++;
+            cmax[H_NEEDED] = std::max(cmax[H_NEEDED], s.h_needed);
+          } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
+            csum[NONCONVERGED]++;
+          if (Kernel::support * h[i] > list_complete_radius(i, settings.max_displacement))
+            cmax[OUTGROWN] = 1.0;
+          cmax[HMAX] = std::max(cmax[HMAX], h[i]);
+        }
       }
+      for (int c = 0; c < nthreads; c++) {
+        for (int k = 0; k < NSUM; k++) local_sum[k] += chunk_sum[NSUM * c + k];
+        for (int k : {OUTGROWN, H_NEEDED, HMAX})
+          local_max[k] = std::max(local_max[k], chunk_max[NMAX * c + k]);
+      }
+      iterations += local_sum[ITERATIONS];
       local_sum[ITERATIONS] = iterations;
       local_conditioning(nlocal, local_max[KAPPA], local_sum[ILLCONDITIONED]);
       if (cflcheck > 0.0) local_max[MINUS_COURANT] = -local_courant_limit(nlocal);

@@ -187,10 +187,12 @@ class FixDISPHH : public Fix {
   // the variable-support neighbor list, rebuilt when LAMMPS reneighbors or when it
   // may miss a pair (the particles moved, the supports grew: list_expired)
   SPHDI::SupportNeighborList support_list;
-  bigint list_ncalls;              // neighbor->ncalls at the last rebuild
-  double list_margin;              // the list radius at a build: 2h (1 + list_margin)
-  bigint interacting_pairs;        // pairs inside max(2h_i, 2h_j) at the last force pass
-  SPHDI::Candidates candidates;    // of the particle being solved (a buffer kept between them)
+  bigint list_ncalls;          // neighbor->ncalls at the last rebuild
+  double list_margin;          // the list radius at a build: 2h (1 + list_margin)
+  bigint interacting_pairs;    // pairs inside max(2h_i, 2h_j) at the last force pass
+  // of the particle being solved, one per thread (buffers kept between the solves)
+  std::vector<SPHDI::Candidates> thread_candidates;
+  int solve_threads(int nlocal) const;
 
   // a condition counted over a run: warned once at its first occurrence, the
   // total reported at the end of the run
@@ -243,7 +245,8 @@ class FixDISPHH : public Fix {
   bool list_expired(int nlocal, double &max_displacement) const;
   double list_complete_radius(int i, double max_displacement) const;
   class ListCandidates;
-  SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source);
+  SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source,
+                                   SPHDI::Candidates &candidates);
   template <SPHDI::KernelType T, bool TC92>
   double velocity_terms(int i, const SPHDI::Candidates &cand);
   void check_particle_state();

@@ -33,9 +33,11 @@
 #include "neigh_list.h"
 #include "neighbor.h"
 #include "sphdi_integrators.h"
+#include "sphdi_threads.h"
 #include "update.h"
 #include "utils.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -133,8 +135,12 @@ void PairDISPH::particle_terms(int nall)
     cond_u.assign(nmax > nall ? nmax : nall, 0.0);
     cond_p.assign(cond_u.size(), 0.0);
   }
-  auto loop = [&](auto gas) {
+  const int nthreads = comm->nthreads;
+  auto loop          = [&](auto gas) {
     const int dim = domain->dimension;
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
+#endif
     for (int i = 0; i < nall; i++) {
       if (!gas(i)) {    // in no pair: no terms
         hinvw[i] = gnormw[i] = qw[i] = rhow[i] = 0.0;
@@ -162,16 +168,16 @@ void PairDISPH::particle_terms(int nall)
   return loop(gas_of);
 }
 
-/* the pairs: each owned pair once (j > i), each owned-ghost pair on both owners'
-   sides; forces and energy rates go to owned atoms only. Returns the number of
-   interacting pairs counted for both members. EVFLAG (energy/virial tally this
-   step) is a template argument, so the loop of the other steps holds no call. */
-template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDISPH::pair_loop()
+/* the pairs of owned atoms [ibegin, iend): each owned pair once (j > i), each
+   owned-ghost pair on both owners' sides; forces and energy rates go to owned atoms
+   only, into fout (3 per atom) and deout (atom->f and desph, or a thread's buffer).
+   EVFLAG (energy/virial tally this step) is a template argument, so the loop of the
+   other steps holds no tally. */
+template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO>
+void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, PairShare &share)
 {
   double **x            = atom->x;
-  double **f            = atom->f;
   double **vest         = atom->vest;
-  double *desph         = atom->desph;
   const int nlocal      = atom->nlocal;
   const double *xw      = fix_h->x_weight;
   const double *xtw     = fix_h->xt_weight;
@@ -190,7 +196,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const SPHDI::ComovingFactors cf         = comoving();
   bigint interacting                      = 0;
 
-  for (int i = 0; i < nlocal; i++) {
+  for (int i = ibegin; i < iend; i++) {
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
@@ -270,22 +276,100 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       fzi += delz * fpair;
       dei += dei_pair;
       if (j < nlocal) {
-        f[j][0] -= delx * fpair;
-        f[j][1] -= dely * fpair;
-        f[j][2] -= delz * fpair;
-        desph[j] += rate_scale * dej_pair;
+        fout[3 * j] -= delx * fpair;
+        fout[3 * j + 1] -= dely * fpair;
+        fout[3 * j + 2] -= delz * fpair;
+        deout[j] += rate_scale * dej_pair;
       }
-      if constexpr (EVFLAG) ev_tally(i, j, nlocal, 0, 0.0, 0.0, fpair, delx, dely, delz);
+      if constexpr (EVFLAG) {
+        // the virial of the pair, half to each owned member (the pair of an owned
+        // and a ghost atom is evaluated on both owners' sides)
+        const double half = j < nlocal ? 1.0 : 0.5;
+        const double v[6] = {delx * delx, dely * dely, delz * delz,
+                             delx * dely, delx * delz, dely * delz};
+        for (int k = 0; k < 6; k++) share.virial[k] += half * fpair * v[k];
+        if (vflag_atom) {    // (a single thread: vatom[j] is shared)
+          for (int k = 0; k < 6; k++) vatom[i][k] += 0.5 * fpair * v[k];
+          if (j < nlocal)
+            for (int k = 0; k < 6; k++) vatom[j][k] += 0.5 * fpair * v[k];
+        }
+      }
     }
-    if (!std::isfinite(fxi + fyi + fzi + dei))
-      error->one(FLERR,
-                 "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
-                 atom->tag[i], update->ntimestep);
-    f[i][0] += fxi;
-    f[i][1] += fyi;
-    f[i][2] += fzi;
-    desph[i] += rate_scale * dei;
+    if (!std::isfinite(fxi + fyi + fzi + dei) && share.bad_atom < 0) share.bad_atom = i;
+    fout[3 * i] += fxi;
+    fout[3 * i + 1] += fyi;
+    fout[3 * i + 2] += fzi;
+    deout[i] += rate_scale * dei;
   }
+  share.interacting = interacting;
+}
+
+/* the threads of the pair loop: comm->nthreads (package omp N), one where the
+   per-atom virial is tallied (it is written for both members of a pair) */
+int PairDISPH::pair_threads() const
+{
+  if (!SPHDI::threads_available() || vflag_atom) return 1;
+  return std::max(1, std::min(comm->nthreads, atom->nlocal));
+}
+
+/* the pair loop over all owned atoms: thread t takes the t-th contiguous chunk of
+   them and adds to its buffer (thread 0 to f and desph directly); the buffers are
+   then summed into f and desph in thread order. Returns the number of interacting
+   pairs counted for both members. */
+template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDISPH::pair_loops()
+{
+  const int nlocal   = atom->nlocal;
+  const int nthreads = pair_threads();
+  std::vector<PairShare> shares(nthreads);
+  if (static_cast<int>(thread_rates.size()) != nthreads - 1) thread_rates.resize(nthreads - 1);
+  for (auto &buf : thread_rates)
+    if (static_cast<int>(buf.size()) < 4 * nlocal) buf.resize(4 * static_cast<size_t>(atom->nmax));
+  double *f     = nlocal > 0 ? atom->f[0] : nullptr;
+  double *desph = atom->desph;
+
+#if defined(_OPENMP)
+#  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
+#endif
+  {
+    // chunk c to thread c (or c mod the threads there are, if fewer were given)
+    for (int c = SPHDI::thread_index(); c < nthreads; c += SPHDI::threads_running()) {
+      int ibegin, iend;
+      SPHDI::chunk_range(nlocal, nthreads, c, ibegin, iend);
+      double *fout = f, *deout = desph;
+      if (c > 0) {
+        fout  = thread_rates[c - 1].data();
+        deout = fout + 3 * static_cast<size_t>(nlocal);
+        std::fill(fout, fout + 4 * static_cast<size_t>(nlocal), 0.0);
+      }
+      pair_loop<T, TC92, EVFLAG, COSMO>(ibegin, iend, fout, deout, shares[c]);
+    }
+    if (nthreads > 1) {
+#if defined(_OPENMP)
+#  pragma omp barrier
+#  pragma omp for schedule(static)
+#endif
+      for (int i = 0; i < nlocal; i++)
+        for (int k = 1; k < nthreads; k++) {
+          const double *buf = thread_rates[k - 1].data();
+          f[3 * i] += buf[3 * i];
+          f[3 * i + 1] += buf[3 * i + 1];
+          f[3 * i + 2] += buf[3 * i + 2];
+          desph[i] += buf[3 * static_cast<size_t>(nlocal) + i];
+        }
+    }
+  }
+
+  bigint interacting = 0;
+  int bad            = -1;
+  for (const PairShare &share : shares) {
+    interacting += share.interacting;
+    if (EVFLAG && vflag_global)
+      for (int k = 0; k < 6; k++) virial[k] += share.virial[k];
+    if (bad < 0) bad = share.bad_atom;
+  }
+  if (bad >= 0)
+    error->one(FLERR, "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
+               atom->tag[bad], update->ntimestep);
   return interacting;
 }
 
@@ -302,16 +386,16 @@ void PairDISPH::compute(int eflag, int vflag)
     constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
     if (cosmo) {
       if (evflag)
-        return kernel_->tc92() ? pair_loop<T, true, true, true>()
-                               : pair_loop<T, false, true, true>();
-      return kernel_->tc92() ? pair_loop<T, true, false, true>()
-                             : pair_loop<T, false, false, true>();
+        return kernel_->tc92() ? pair_loops<T, true, true, true>()
+                               : pair_loops<T, false, true, true>();
+      return kernel_->tc92() ? pair_loops<T, true, false, true>()
+                             : pair_loops<T, false, false, true>();
     }
     if (evflag)
-      return kernel_->tc92() ? pair_loop<T, true, true, false>()
-                             : pair_loop<T, false, true, false>();
-    return kernel_->tc92() ? pair_loop<T, true, false, false>()
-                           : pair_loop<T, false, false, false>();
+      return kernel_->tc92() ? pair_loops<T, true, true, false>()
+                             : pair_loops<T, false, true, false>();
+    return kernel_->tc92() ? pair_loops<T, true, false, false>()
+                           : pair_loops<T, false, false, false>();
   });
   fix_h->count_interacting(interacting);
 
@@ -808,6 +892,8 @@ void *PairDISPH::extract(const char *name, int &dim)
 
 double PairDISPH::memory_usage()
 {
-  return Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
-         (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
+  double bytes = Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
+                 (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
+  for (const auto &buf : thread_rates) bytes += buf.capacity() * sizeof(double);
+  return bytes;
 }

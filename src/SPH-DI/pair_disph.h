@@ -85,6 +85,16 @@ class PairDISPH : public Pair {
   double *hinvw;                         // 1 / h
   double *gnormw;                        // sigma / h^(D+1): dW/dr = gnorm * dw(r/h)
   std::vector<double> cond_u, cond_p;    // u and P for the conduction (when it is on)
+  // threads 1.. of the pair loop add their forces and energy rates on owned atoms
+  // here (3 + 1 per atom), thread 0 adds them to f and desph; summed after the loop
+  std::vector<std::vector<double>> thread_rates;
+  // what one thread's share of the pairs returns: its interacting pairs, the virial
+  // it tallied, the first atom with a non-finite result (-1: none)
+  struct PairShare {
+    bigint interacting = 0;
+    double virial[6]   = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int bad_atom       = -1;
+  };
 
   void allocate();
   void set_gamma(int ilo, int ihi, double value);
@@ -93,7 +103,10 @@ class PairDISPH : public Pair {
   void particle_terms(int nall);
   void check_time_integration();
   void resolve_exponent();
-  template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint pair_loop();
+  int pair_threads() const;
+  template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO>
+  void pair_loop(int ibegin, int iend, double *fout, double *deout, PairShare &share);
+  template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint pair_loops();
 };
 
 }    // namespace LAMMPS_NS

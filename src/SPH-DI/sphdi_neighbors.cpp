@@ -1,9 +1,10 @@
 /* SPH-DI neighbor search for per-particle support radii (see sphdi_neighbors.h). */
 #include "sphdi_neighbors.h"
 
+#include "sphdi_threads.h"
+
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 namespace SPHDI {
 
@@ -21,8 +22,9 @@ namespace {
    x), and not many more cells than atoms (a sparse level of small particles would
    otherwise get a huge grid) */
 void SupportNeighborList::Grid::bin(const double *const *x, const double *radius,
-                                    const std::vector<int> &atoms, int nlocal, const double lo[3],
-                                    const double hi[3], int dim, double size, double skin)
+                                    const std::vector<int> &atoms, const double lo[3],
+                                    const double hi[3], int dim, double size, double skin,
+                                    bool counts_only)
 {
   const long long cap = 8LL * X_CELLS_PER_SIZE * static_cast<long long>(atoms.size()) + 64;
   for (;;) {
@@ -40,7 +42,7 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
   }
   const int ncells = ncell[0] * ncell[1] * ncell[2];
   const int n      = static_cast<int>(atoms.size());
-  cell_of.resize(n);
+  std::vector<int> cell_of(n);
   start.assign(ncells + 1, 0);
   for (int m = 0; m < n; m++) {
     const int j = atoms[m];
@@ -51,22 +53,34 @@ void SupportNeighborList::Grid::bin(const double *const *x, const double *radius
     start[cell_of[m] + 1]++;
   }
   for (int c = 0; c < ncells; c++) start[c + 1] += start[c];
+  if (counts_only) {
+    members.clear();
+    px.clear();
+    py.clear();
+    pz.clear();
+    preach.clear();
+    return;
+  }
   members.resize(n);
-  fill.assign(start.begin(), start.end() - 1);
+  std::vector<int> fill(start.begin(), start.end() - 1);
   for (int m = 0; m < n; m++) members[fill[cell_of[m]]++] = atoms[m];
   px.resize(n);
   py.resize(n);
   pz.resize(n);
   preach.resize(n);
-  slot.resize(nlocal);
   for (int m = 0; m < n; m++) {
     const int j = members[m];
-    if (j < nlocal) slot[j] = m;
-    px[m]     = x[j][0];
-    py[m]     = x[j][1];
-    pz[m]     = x[j][2];
-    preach[m] = radius[j] + skin;
+    px[m]       = x[j][0];
+    py[m]       = x[j][1];
+    pz[m]       = x[j][2];
+    preach[m]   = radius[j] + skin;
   }
+}
+
+void SupportNeighborList::Grid::release()
+{
+  for (auto *v : {&start, &members}) std::vector<int>().swap(*v);
+  for (auto *v : {&px, &py, &pz, &preach}) std::vector<double>().swap(*v);
 }
 
 /* whether any member lies in the cells of the cube of half-width reach around p */
@@ -87,19 +101,16 @@ bool SupportNeighborList::Grid::occupied(const double lo[3], double xi, double y
   return false;
 }
 
-/* append to neighbors_ from position n the members of grid g within
+/* append to out from position n the members of grid g other than `self` within
    max(ri_reach, R_j + skin) of (xi, yi, zi) (ri_reach = R_i + skin, reach the largest
    such distance in the grid); returns the new end. Only the rows of cells that the
    sphere of radius reach touches are scanned, each over the x range the sphere
    has there. The test appends every candidate and advances the end only for a
-   pair: no branch to mispredict on the ~50% that fail. */
-int SupportNeighborList::search(const Grid &g, double xi, double yi, double zi, double ri_reach,
-                                double reach, int n)
+   pair: no branch to mispredict on the ~50% that fail. out grows by a quarter
+   when a row could overflow it (a row appends at most its members) */
+int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, double zi,
+                                double ri_reach, double reach, std::vector<int> &out, int n) const
 {
-  // one search appends at most every member of the grid
-  if (n + g.members.size() > neighbors_.size())
-    neighbors_.resize(std::max(2 * neighbors_.size(), n + g.members.size()));
-  int *out         = neighbors_.data();
   const double *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
   const double *preach = g.preach.data();
   const int *members = g.members.data(), *start = g.start.data();
@@ -121,29 +132,72 @@ int SupportNeighborList::search(const Grid &g, double xi, double yi, double zi, 
       const double halfwidth = std::sqrt(reach_sq - d2);
       const int row          = (cz * ny + cy) * nx;
       // the cells of one row are contiguous in the member arrays
-      const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
-      const int mend   = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
+      const int mbegin  = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
+      const int mend    = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
+      const size_t need = static_cast<size_t>(n) + (mend - mbegin);
+      if (need > out.size()) {
+        out.reserve(std::max(need, out.size() + out.size() / 4 + 256));
+        out.resize(out.capacity());
+      }
+      int *o = out.data();
       for (int m = mbegin; m < mend; m++) {
         const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
         const double cut = std::max(ri_reach, preach[m]);
-        out[n]           = members[m];
-        n += dx * dx + dy * dy + dz * dz < cut * cut;
+        o[n]             = members[m];
+        n += (dx * dx + dy * dy + dz * dz < cut * cut) & (members[m] != self);
       }
     }
   }
   return n;
 }
 
+/* the pairs of the owned atoms [chunk.first, last) into chunk.pairs; offset_[i + 1]
+   is set to the end of i's pairs counted from the chunk's start */
+void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *const *x,
+                                       const double *radius, const std::vector<int> &level_of,
+                                       const int *mask, int bit)
+{
+  int n = 0;
+  for (int i = chunk.first; i < last; i++) {
+    if (mask && !(mask[i] & bit)) {
+      offset_[i + 1] = n;
+      continue;
+    }
+    const double ri = radius[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const Level &own = levels_[level_of[i]];
+    for (int l = 0; l < nlevel_; l++) {
+      const Level &lev = levels_[l];
+      if (lev.atoms.empty()) continue;
+      const double reach = std::max(ri, lev.rmax) + skin_;
+      // skip a level none of whose members can be within reach
+      if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
+          yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
+        continue;
+      if (&lev != &own && !lev.blocks.occupied(lo_, xi, yi, zi, reach)) continue;
+      n = search((lev.rmax > COARSE_RATIO * ri) ? lev.coarse : lev.fine, i, xi, yi, zi, ri + skin_,
+                 reach, chunk.pairs, n);
+    }
+    offset_[i + 1] = n;
+  }
+}
+
 void SupportNeighborList::build(const double *const *x, const double *radius, int nlocal, int nall,
-                                int dim, double skin, const int *mask, int bit)
+                                int dim, double skin, const int *mask, int bit, int nthreads)
 {
   radius_.assign(radius, radius + nlocal);
   skin_ = skin;
   built_x_.resize(3 * static_cast<size_t>(nlocal));
   for (int i = 0; i < nlocal; i++)
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
-  level_of_.resize(nlocal);
   offset_.assign(nlocal + 1, 0);
+  // one chunk per thread, of equal numbers of owned atoms
+  const int nchunk = std::max(1, std::min(nthreads, nlocal));
+  chunks_.resize(nchunk);
+  for (int c = 0; c < nchunk; c++) {
+    int end;
+    chunk_range(nlocal, nchunk, c, chunks_[c].first, end);
+  }
   auto member = [mask, bit](int j) {
     return !mask || (mask[j] & bit);
   };
@@ -151,10 +205,10 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   while (first < nall && !member(first)) first++;
   if (first == nall) return;
 
-  // bounding box of the member atoms, largest radius
+  // bounding box of the member atoms, largest radius, smallest owned radius
   double hi[3];
   for (int d = 0; d < 3; d++) lo_[d] = hi[d] = x[first][d];
-  double rmax = 0.0;
+  double rmax = 0.0, rmin_owned = INFINITY;
   for (int j = first; j < nall; j++) {
     if (!member(j)) continue;
     for (int d = 0; d < 3; d++) {
@@ -162,6 +216,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       hi[d]  = std::max(hi[d], x[j][d]);
     }
     rmax = std::max(rmax, radius[j]);
+    if (j < nlocal) rmin_owned = std::min(rmin_owned, radius[j]);
   }
 
   // levels: radius in (top 2^-((l+1)/k), top 2^-(l/k)], k levels per octave, with
@@ -174,13 +229,14 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     lev.rmax = 0.0;
     lev.atoms.clear();
   }
+  std::vector<int> level_of(nlocal, 0);
   for (int j = 0; j < nall; j++) {
     if (!member(j)) continue;
     int l = MAXLEVEL - 1;
     if (radius[j] > 0.0)
       l = std::min(MAXLEVEL - 1, static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
     l = std::max(l, 0);
-    if (j < nlocal) level_of_[j] = l;
+    if (j < nlocal) level_of[j] = l;
     Level &lev = levels_[l];
     if (lev.atoms.empty())
       for (int d = 0; d < 3; d++) lev.lo[d] = lev.hi[d] = x[j][d];
@@ -192,44 +248,43 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     }
     nlevel_ = std::max(nlevel_, l + 1);
   }
-  // fine cells of half the level's reach (in y and z), coarse cells of the full
-  // reach for searches from much smaller particles, blocks of the largest reach of
-  // all to find cheaply that none of the level is near
-  for (int l = 0; l < nlevel_; l++) {
-    Level &lev = levels_[l];
-    if (lev.atoms.empty()) continue;
-    lev.fine.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, 0.5 * (lev.rmax + skin), skin);
-    lev.coarse.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, lev.rmax + skin, skin);
-    lev.blocks.bin(x, radius, lev.atoms, nlocal, lo_, hi, dim, rmax + skin, skin);
-  }
-
-  // search: i meets level l within max(R_i, rmax_l) + skin. Its own copies in its
-  // level's grids hold NaN meanwhile, so the distance test drops the self pair
-  // without a second comparison per candidate
-  int n            = 0;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (int i = 0; i < nlocal; i++) {
-    if (!member(i)) {
-      offset_[i + 1] = n;
+  // the grids of every level, each binned by one thread: fine cells of half the
+  // level's reach (in y and z), coarse cells of the full reach where a particle
+  // searches it with a radius below rmax / COARSE_RATIO, blocks of the largest reach
+  const int njobs = 3 * nlevel_;
+  nthreads        = std::max(1, nthreads);
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads) if (nthreads > 1)
+#endif
+  for (int job = 0; job < njobs; job++) {
+    Level &lev    = levels_[job / 3];
+    Grid *grid[3] = {&lev.fine, &lev.coarse, &lev.blocks};
+    Grid &g       = *grid[job % 3];
+    if (lev.atoms.empty() || (&g == &lev.coarse && !(lev.rmax > COARSE_RATIO * rmin_owned))) {
+      g.release();
       continue;
     }
-    const double ri = radius[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    Level &own                    = levels_[level_of_[i]];
-    own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = nan;
-    for (int l = 0; l < nlevel_; l++) {
-      const Level &lev = levels_[l];
-      if (lev.atoms.empty()) continue;
-      const double reach = std::max(ri, lev.rmax) + skin;
-      // skip a level none of whose members can be within reach
-      if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
-          yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
-        continue;
-      if (&lev != &own && !lev.blocks.occupied(lo_, xi, yi, zi, reach)) continue;
-      n = search((lev.rmax > 1.5 * ri) ? lev.coarse : lev.fine, xi, yi, zi, ri + skin, reach, n);
-    }
-    own.fine.px[own.fine.slot[i]] = own.coarse.px[own.coarse.slot[i]] = xi;
-    offset_[i + 1]                                                    = n;
+    const double size = &g == &lev.fine     ? 0.5 * (lev.rmax + skin)
+                        : &g == &lev.coarse ? lev.rmax + skin
+                                            : rmax + skin;
+    g.bin(x, radius, lev.atoms, lo_, hi, dim, size, skin, &g == &lev.blocks);
+  }
+
+  // search: i meets level l within max(R_i, rmax_l) + skin, each chunk of owned atoms
+  // by one thread into its own buffer
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static, 1) num_threads(nthreads) if (nchunk > 1)
+#endif
+  for (int c = 0; c < nchunk; c++) {
+    const int last = c + 1 < nchunk ? chunks_[c + 1].first : nlocal;
+    search_chunk(chunks_[c], last, x, radius, level_of, mask, bit);
+  }
+  // the offsets counted from each chunk's start, made global
+  int base = 0;
+  for (int c = 0; c < nchunk; c++) {
+    const int last = c + 1 < nchunk ? chunks_[c + 1].first : nlocal;
+    for (int i = chunks_[c].first; i < last; i++) offset_[i + 1] += base;
+    base = offset_[last];
   }
 }
 

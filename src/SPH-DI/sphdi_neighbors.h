@@ -20,6 +20,11 @@
    of i within that radius is in the list (the same bound, with j at its worst).
    The caller rebuilds when a support outgrows it; the list is then good for as
    long as the particles need to move skin/2 or the supports to use the margin.
+
+   Threads: the owned atoms are split into contiguous chunks, one per thread, each
+   searched into a buffer of its own (the list is those buffers, not a copy of
+   them); the pairs of each atom come in the order of the serial search, so the
+   list is the same for any number of threads.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
@@ -34,7 +39,7 @@ class SupportNeighborList {
   // pairs of owned atoms [0, nlocal) with all atoms [0, nall) (owned and ghost);
   // with a mask, only atoms with (mask[j] & bit) take part (the others get no pairs)
   void build(const double *const *x, const double *radius, int nlocal, int nall, int dim,
-             double skin, const int *mask = nullptr, int bit = 0);
+             double skin, const int *mask = nullptr, int bit = 0, int nthreads = 1);
 
   int count(int i) const { return offset_[i + 1] - offset_[i]; }
   // |x_i - x_i at the build| of owned atom i
@@ -50,7 +55,12 @@ class SupportNeighborList {
   {
     return radius_[i] + skin_ - displacement_i - max_displacement;
   }
-  const int *neighbors(int i) const { return neighbors_.data() + offset_[i]; }
+  const int *neighbors(int i) const
+  {
+    int c = static_cast<int>(chunks_.size()) - 1;
+    while (c > 0 && i < chunks_[c].first) c--;
+    return chunks_[c].pairs.data() + (offset_[i] - offset_[chunks_[c].first]);
+  }
   long long size() const { return offset_.empty() ? 0 : offset_.back(); }
   // radius each owned atom had when the list was built, and the skin
   double built_radius(int i) const { return radius_[i]; }
@@ -69,16 +79,19 @@ class SupportNeighborList {
     std::vector<int> start;    // CSR offsets of the cells into members
     std::vector<int> members;
     std::vector<double> px, py, pz,
-        preach;                        // members' positions and radius + skin, in cell order
-    std::vector<int> slot;             // slot[i]: where owned member i is
-    std::vector<int> cell_of, fill;    // binning scratch, kept to avoid reallocation
+        preach;    // members' positions and radius + skin, in cell order
+    // counts_only: the cell offsets alone (for occupied(); no members, no copies)
     void bin(const double *const *x, const double *radius, const std::vector<int> &atoms,
-             int nlocal, const double lo[3], const double hi[3], int dim, double size, double skin);
+             const double lo[3], const double hi[3], int dim, double size, double skin,
+             bool counts_only);
     bool occupied(const double lo[3], double xi, double yi, double zi, double reach) const;
+    void release();
   };
   // particles of similar radius: a fine grid (cells of half the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
-  // reach) for searches from smaller particles, which see few members per cell
+  // reach) for searches from smaller particles, which see few members per cell (built
+  // only where a particle that small exists), and blocks of the largest reach of all
+  // (cell counts only) to find cheaply that none of the level is near
   struct Level {
     double rmax  = 0.0;
     double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.0, 0.0, 0.0};    // members' bounding box
@@ -87,17 +100,27 @@ class SupportNeighborList {
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
   static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
-  // pairs of i in neighbors_[offset_[i], offset_[i+1]); neighbors_ is only a buffer
-  // (its size is its capacity), so a rebuild neither reallocates nor clears it
-  std::vector<int> offset_, neighbors_;
+  // a level searched from particle i through its coarse grid: rmax > COARSE_RATIO R_i
+  static constexpr double COARSE_RATIO = 1.5;
+  // the pairs of the owned atoms [first, next chunk's first): those of atom i at
+  // pairs[offset_[i] - offset_[first], ...). pairs is only a buffer (its size is its
+  // capacity), so a rebuild neither reallocates nor clears it unless it grows
+  struct Chunk {
+    int first = 0;
+    std::vector<int> pairs;
+  };
+  std::vector<Chunk> chunks_;
+  std::vector<int> offset_;
   std::vector<double> radius_;
   std::vector<double> built_x_;    // positions of the owned atoms at the build
   double skin_ = 0.0;
-  std::vector<int> level_of_;    // level of each owned atom
   Level levels_[MAXLEVEL];
   int nlevel_   = 0;
   double lo_[3] = {0.0, 0.0, 0.0};
-  int search(const Grid &g, double xi, double yi, double zi, double ri_reach, double reach, int n);
+  void search_chunk(Chunk &chunk, int last, const double *const *x, const double *radius,
+                    const std::vector<int> &level_of, const int *mask, int bit);
+  int search(const Grid &g, int self, double xi, double yi, double zi, double ri_reach,
+             double reach, std::vector<int> &out, int n) const;
 };
 
 }    // namespace SPHDI

@@ -40,6 +40,7 @@ add_test(NAME density COMMAND test_density)
 add_executable(test_neighbors test_neighbors.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_neighbors.cpp)
 target_include_directories(test_neighbors PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
 target_link_libraries(test_neighbors PRIVATE GTest::gtest_main)
+sphdi_openmp(test_neighbors)
 add_test(NAME neighbors COMMAND test_neighbors)
 
 # the plugin inside a real LAMMPS instance, through the C library API

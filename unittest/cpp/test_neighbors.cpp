@@ -1,6 +1,6 @@
 // SPH-DI support neighbor list: the pairs against a brute-force search, with and
 // without a mask (the gas of fix disph/h's group: other atoms get no pairs and are
-// nobody's neighbor).
+// nobody's neighbor), built by one or several threads (the same list, pair by pair).
 #include "sphdi_neighbors.h"
 
 #include <gtest/gtest.h>
@@ -52,14 +52,14 @@ std::set<int> brute_force(const Points &p, int i, double skin, bool masked)
   return out;
 }
 
-void expect_pairs(bool masked)
+void expect_pairs(bool masked, int nthreads = 1)
 {
   const int n = 400, nlocal = 300;    // the last 100 stand for ghost atoms
   const double skin = 0.3;
   Points p          = random_points(n, 7);
   SPHDI::SupportNeighborList list;
   list.build(p.rows.data(), p.radius.data(), nlocal, n, 3, skin, masked ? p.mask.data() : nullptr,
-             1);
+             1, nthreads);
   long long total = 0;
   for (int i = 0; i < nlocal; i++) {
     std::set<int> got(list.neighbors(i), list.neighbors(i) + list.count(i));
@@ -80,6 +80,34 @@ TEST(SupportNeighborList, AllAtomsMatchBruteForce)
 TEST(SupportNeighborList, MaskedAtomsHaveNoPairsAndAreNoNeighbors)
 {
   expect_pairs(true);
+}
+
+TEST(SupportNeighborList, ThreadedBuildMatchesBruteForce)
+{
+  expect_pairs(false, 3);
+  expect_pairs(true, 2);
+}
+
+// the pairs of every atom in the same order for 1, 2 and 3 threads (the sums over
+// them then agree to the bit); radii over a factor 2.5 give several levels, so
+// searches of fine and coarse grids of other levels are part of it
+TEST(SupportNeighborList, ThreadsGiveTheSameListInTheSameOrder)
+{
+  const int n = 2000, nlocal = 1500;
+  Points p = random_points(n, 13);
+  SPHDI::SupportNeighborList one;
+  one.build(p.rows.data(), p.radius.data(), nlocal, n, 3, 0.2, nullptr, 0, 1);
+  for (int nthreads : {2, 3}) {
+    SPHDI::SupportNeighborList many;
+    many.build(p.rows.data(), p.radius.data(), nlocal, n, 3, 0.2, nullptr, 0, nthreads);
+    ASSERT_EQ(one.size(), many.size()) << nthreads << " threads";
+    for (int i = 0; i < nlocal; i++) {
+      ASSERT_EQ(one.count(i), many.count(i)) << "atom " << i;
+      for (int k = 0; k < one.count(i); k++)
+        ASSERT_EQ(one.neighbors(i)[k], many.neighbors(i)[k]) << "atom " << i << " entry " << k;
+    }
+  }
+  EXPECT_GT(one.size(), 10LL * nlocal);
 }
 
 namespace {
@@ -126,7 +154,7 @@ TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
   std::vector<double> built_x, radius(n);
   auto build = [&] {
     for (int j = 0; j < n; j++) radius[j] = m.support[j] * (1.0 + margin);
-    list.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin);
+    list.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
     built_x = m.p.storage;
   };
   build();
