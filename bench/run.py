@@ -15,6 +15,13 @@ interleaved within each repeat, so that a speed-up is a measured ratio.
 
 --threads times pair disph on 1 rank with 1 and 2 OpenMP threads (OMP_NUM_THREADS,
 LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
+
+--footprint [REV ...] measures the memory and the set-up time of the user's run on
+1 rank at the sizes of --sizes with each build (default: this tree), interleaved:
+the peak resident set of the process (its slope over N is the memory per
+particle) and the wall time outside LAMMPS' run loops (per 100k particles, also
+as a slope), with fix disph/h's part of the set-up (the first list build and h
+solve).
 """
 import argparse
 import dataclasses
@@ -245,6 +252,94 @@ def thread_markdown(rows, load):
                  for k in ("one", "two")]
         lines.append(f"| {r['n']} | {r['scheme']} | {r['one']['wall_us']:.2f} | {r['two']['wall_us']:.2f} | "
                      f"{r['speedup']:.2f} | {split[0]} | {split[1]} |")
+    return "\n".join(lines) + "\n"
+
+
+def footprint_run(scene, scheme, workdir, nngb, steps, variant):
+    """The user's run of ``scene`` (as :func:`time_run`) as one process of its own:
+    its peak resident set (kB, of the process tree), wall time, the time inside
+    LAMMPS' run loops, LAMMPS' own count of its memory, the atoms, the ghosts and
+    fix disph/h's seconds in the set-up (the list build and the h solve of step 0)."""
+    import time
+
+    os.makedirs(workdir, exist_ok=True)
+    data = os.path.join(workdir, "scene.data")
+    if not os.path.exists(data):
+        lammps_data.write_data(data, scene)
+    times, options = bench_options(scene, scheme, nngb, steps)
+    with open(os.path.join(workdir, "in.footprint"), "w") as fh:
+        fh.write(run.input_script(scene, scheme, times, "scene.data", options))
+    for name in os.listdir(workdir):
+        if name.startswith("dump."):
+            os.remove(os.path.join(workdir, name))
+    env = dict(variant.env or os.environ, OMP_NUM_THREADS="1")
+    start = time.perf_counter()
+    process = subprocess.Popen([variant.executable or sphdi.lmp_executable(), "-in", "in.footprint",
+                                "-nocite", "-screen", "none"], cwd=workdir, env=env)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    if status != 0:
+        raise RuntimeError(f"the run in {workdir} failed (status {status})")
+    with open(os.path.join(workdir, "log.lammps")) as fh:
+        log = fh.read()
+    loop = sum(float(m[1]) for m in re.finditer(r"Loop time of ([0-9.eE+-]+)", log))
+    memory = max(float(m[1]) for m in re.finditer(
+        r"Per MPI rank memory allocation \(min/avg/max\) = \S+ \| \S+ \| (\S+) Mbytes", log))
+    row0 = next(line.split() for line in log.splitlines() if line.split()[:1] == ["0"])
+    return dict(rss_kb=usage.ru_maxrss, wall=wall, loop=loop, lammps_mb=memory,
+                natoms=int(re.search(r"with (\d+) atoms", log)[1]),
+                nghost=float(re.search(r"Nghost:\s+(\S+)", log)[1]),
+                setup_list=float(row0[-2]), setup_solve=float(row0[-1]))
+
+
+def footprint(out, revs, sizes, repeats, steps, nngb):
+    """Memory and set-up time of the user's disph run on 1 rank at each size of
+    ``sizes`` with each build of ``revs`` (runs interleaved); per build the slopes
+    over N between the smallest and the largest size: resident set per particle
+    (kB) and wall time outside the run loops per 100k particles (s)."""
+    variants = [this_tree() if rev == "." else build_commit(rev, out) for rev in revs]
+    samples = {(k, n): [] for k in range(len(variants)) for n in sizes}
+    for _ in range(repeats):
+        for n_left in sizes:
+            scene = tube(n_left)
+            for k, variant in enumerate(variants):
+                samples[k, n_left].append(footprint_run(scene, "disph", f"{out}/footprint/{k}/{n_left}",
+                                                        nngb, steps, variant))
+    builds = []
+    for k, variant in enumerate(variants):
+        rows = [{key: statistics.median(x[key] for x in samples[k, n]) for key in samples[k, n][0]}
+                for n in sizes]
+        for r in rows:
+            r["outside"] = r["wall"] - r["loop"]
+        a, b = rows[0], rows[-1]
+        dn = b["natoms"] - a["natoms"]
+        builds.append(dict(name=variant.name, rows=rows,
+                           kb_per_particle=(b["rss_kb"] - a["rss_kb"]) / dn,
+                           setup_per_100k=(b["outside"] - a["outside"]) / dn * 1e5,
+                           plugin_setup_per_100k=(b["setup_list"] + b["setup_solve"]) / b["natoms"] * 1e5))
+    return builds
+
+
+def footprint_markdown(builds, load):
+    lines = ["## Memory and set-up time (1 rank, the user's disph run)", "",
+             f"Per build and N: peak resident set of the process, LAMMPS' own count of its "
+             f"memory, ghosts per atom, wall time of the process outside LAMMPS' run loops "
+             f"(reading the data, the set-ups, the snapshots written between runs, the start of "
+             f"the process) and fix disph/h's part of the first set-up (list build + h solve); "
+             f"per build the slopes over N: kB per particle and seconds per 100k particles "
+             f"(medians of the repeats, builds interleaved); load average at the end {load}.", "",
+             "| build | N | peak RSS MB | LAMMPS MB | ghosts/atom | outside the loop s | "
+             "fix disph/h set-up s |", "|---|---|---|---|---|---|---|"]
+    for b in builds:
+        for r in b["rows"]:
+            lines.append(f"| {b['name']} | {r['natoms']:.0f} | {r['rss_kb'] / 1024:.1f} | "
+                         f"{r['lammps_mb']:.1f} | {r['nghost'] / r['natoms']:.2f} | {r['outside']:.2f} | "
+                         f"{r['setup_list']:.3f} + {r['setup_solve']:.3f} |")
+    lines += ["", "| build | kB per particle | outside the loop, s per 100k | fix disph/h set-up, "
+              "s per 100k |", "|---|---|---|---|"]
+    for b in builds:
+        lines.append(f"| {b['name']} | {b['kb_per_particle']:.2f} | {b['setup_per_100k']:.2f} | "
+                     f"{b['plugin_setup_per_100k']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -503,6 +598,9 @@ def main(argv=None):
     ap.add_argument("--threads", action="store_true",
                     help="only the rows of pair disph on 1 and 2 OpenMP threads (1 rank), interleaved; "
                          "writes OUT/threads.json and threads.md")
+    ap.add_argument("--footprint", nargs="*", metavar="REV",
+                    help="only the memory and set-up rows, with the builds of these git revisions "
+                         "('.' = this tree, the default); writes OUT/footprint.json and footprint.md")
     ap.add_argument("--sizes", type=int, nargs="+", help="n_left of the glass tubes (default 24 48 192)")
     args = ap.parse_args(argv)
     out = args.out
@@ -510,6 +608,15 @@ def main(argv=None):
     # N grows as n_left at the fixed cross-section: the sizes span a factor 8 in N
     sizes = args.sizes or ([12, 24, 48] if args.quick else [24, 48, 192])
     repeats = 1 if args.quick else args.repeats
+    if args.footprint is not None:
+        builds = footprint(out, args.footprint or ["."], sizes, repeats, args.steps, args.nngb)
+        with open(f"{out}/footprint.json", "w") as fh:
+            json.dump(builds, fh, indent=1)
+        text = footprint_markdown(builds, " ".join(f"{x:.1f}" for x in os.getloadavg()))
+        with open(f"{out}/footprint.md", "w") as fh:
+            fh.write(text)
+        print(text)
+        return
     if args.threads:
         rows = thread_table(out, sizes, repeats, args.steps, args.nngb)
         with open(f"{out}/threads.json", "w") as fh:

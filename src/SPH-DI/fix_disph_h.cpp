@@ -34,25 +34,26 @@ constexpr int MAX_LIST_PASSES = 6;
 // ghost-cutoff growths within one force evaluation before the run stops
 constexpr int MAX_GROWTHS = 30;
 
-// the per-step arrays, sized for owned and ghost atoms
+// the per-step arrays: sized for owned and ghost atoms (ghosts: the pair terms of
+// ghost atoms need them), or for owned atoms only
 struct StepArray {
   double *FixDISPHH::*member;
   const char *name;
+  bool ghosts;
 };
 const StepArray STEP_ARRAYS[] = {
-    {&FixDISPHH::y, "disph/h:y"},
-    {&FixDISPHH::grad_h_factor, "disph/h:grad_h_factor"},
-    {&FixDISPHH::balsara, "disph/h:balsara"},
-    {&FixDISPHH::yt, "disph/h:yt"},
-    {&FixDISPHH::number_density, "disph/h:number_density"},
-    {&FixDISPHH::divv, "disph/h:divv"},
-    {&FixDISPHH::curlv, "disph/h:curlv"},
-    {&FixDISPHH::signal_velocity, "disph/h:signal_velocity"},
-    {&FixDISPHH::neighbors, "disph/h:neighbors"},
-    {&FixDISPHH::x_weight, "disph/h:x_weight"},
-    {&FixDISPHH::xt_weight, "disph/h:xt_weight"},
-    {&FixDISPHH::sound_speed, "disph/h:sound_speed"},
-    {&FixDISPHH::list_radius, "disph/h:list_radius"},
+    {&FixDISPHH::y, "disph/h:y", true},
+    {&FixDISPHH::grad_h_factor, "disph/h:grad_h_factor", true},
+    {&FixDISPHH::balsara, "disph/h:balsara", true},
+    {&FixDISPHH::yt, "disph/h:yt", false},
+    {&FixDISPHH::number_density, "disph/h:number_density", false},
+    {&FixDISPHH::divv, "disph/h:divv", false},
+    {&FixDISPHH::curlv, "disph/h:curlv", false},
+    {&FixDISPHH::signal_velocity, "disph/h:signal_velocity", false},
+    {&FixDISPHH::neighbors, "disph/h:neighbors", false},
+    {&FixDISPHH::x_weight, "disph/h:x_weight", true},
+    {&FixDISPHH::xt_weight, "disph/h:xt_weight", true},
+    {&FixDISPHH::sound_speed, "disph/h:sound_speed", true},
 };
 }    // namespace
 
@@ -60,11 +61,11 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr),
     divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
     number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
-    neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr),
-    list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25),
-    maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0), want_signal_velocity(0),
-    comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0), list_ncalls(-1), list_margin(0.05),
-    interacting_pairs(0), mean_iterations(0.0), list_seconds(0.0), solve_seconds(0.0)
+    neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr), saved(nullptr),
+    tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0),
+    hcap(0.0), want_signal_velocity(0), comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0),
+    list_ncalls(-1), list_margin(0.05), interacting_pairs(0), mean_iterations(0.0),
+    list_seconds(0.0), solve_seconds(0.0)
 {
   all_gas = igroup == 0;
   if (narg < 4) error->all(FLERR, "Illegal fix disph/h command: fix ID group disph/h NNGB ...");
@@ -366,11 +367,14 @@ void FixDISPHH::reneighbor_now()
 
 void FixDISPHH::grow_step_arrays()
 {
-  if (atom->nmax <= nmax_step) return;
-  nmax_step = atom->nmax;
+  const bool grow_all   = atom->nmax > nmax_step;
+  const bool grow_local = atom->nlocal > nowned_step;
+  if (grow_all) nmax_step = atom->nmax;
+  if (grow_local) nowned_step = std::min(atom->nmax, atom->nlocal + atom->nlocal / 8 + 64);
   for (const auto &a : STEP_ARRAYS) {
+    if (!(a.ghosts ? grow_all : grow_local)) continue;
     memory->destroy(this->*a.member);
-    memory->create(this->*a.member, nmax_step, a.name);
+    memory->create(this->*a.member, a.ghosts ? nmax_step : nowned_step, a.name);
   }
 }
 
@@ -416,6 +420,7 @@ void FixDISPHH::setup_pre_force(int)
   // instead, as the earlier run would have on its next step: v holds it until the
   // forces are computed (setup_pre_reverse), so that fix sph, before or after this
   // fix, copies the same value
+  grow_owned(atom->nlocal);
   continuing = update->whichflag == 1 && state_unchanged();
   if (continuing && comm->me == 0)
     utils::logmesg(lmp, "Fix disph/h: the run continues the saved state of the last step (its "
@@ -468,6 +473,7 @@ void FixDISPHH::end_of_step()
 
 void FixDISPHH::save_state()
 {
+  grow_owned(atom->nlocal);
   double **x = atom->x, **v = atom->v, **vest = atom->vest;
   for (int i = 0; i < atom->nlocal; i++) {
     double *row = saved[i];
@@ -565,8 +571,9 @@ void FixDISPHH::build_list(int nlocal, int nall)
                  "Fix disph/h: atom {} has smoothing length {} before the neighbor list is "
                  "built at step {} (set hmin, or h in the data file)",
                  atom->tag[i], h[i], update->ntimestep);
+  std::vector<double> list_radius(nall);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
-  support_list.build(atom->x, list_radius, nlocal, nall, domain->dimension, neighbor->skin,
+  support_list.build(atom->x, list_radius.data(), nlocal, nall, domain->dimension, neighbor->skin,
                      gas_mask(), groupbit, solve_threads(nlocal));
   list_builds++;
   list_seconds += MPI_Wtime() - start;
@@ -804,6 +811,7 @@ void FixDISPHH::predict_h(int nlocal)
 void FixDISPHH::compute_sums()
 {
   const GasTest gas = gas_test();
+  grow_owned(atom->nlocal);
   check_particle_state();
   SolvePass settings;
   settings.velocity_needed = predict || want_signal_velocity || pair->viscosity().uses_balsara() ||
@@ -822,6 +830,7 @@ void FixDISPHH::compute_sums()
   int nlocal = 0;
   for (int growth = 0;; growth++) {
     grow_step_arrays();
+    grow_owned(atom->nlocal);    // (a reneighboring of the last pass may have brought atoms)
     nlocal         = atom->nlocal;
     const int nall = nlocal + atom->nghost;
     compute_weights(nall);
@@ -1130,20 +1139,32 @@ double FixDISPHH::compute_vector(int n)
   return result;
 }
 
+/* h and alpha go to the ghosts: sized as LAMMPS' per-atom arrays */
 void FixDISPHH::grow_arrays(int nmax)
 {
   memory->grow(h, nmax, "disph/h:h");
-  memory->grow(dlnh_dt, nmax, "disph/h:dlnh_dt");
-  memory->grow(dlnh_dt2, nmax, "disph/h:dlnh_dt2");
   memory->grow(alpha, nmax, "disph/h:alpha");
-  memory->grow(divv_prev, nmax, "disph/h:divv_prev");
-  memory->grow(saved, nmax, NSAVED, "disph/h:saved");
+}
+
+/* the persistent arrays of owned atoms only (the rates of h, the last div v, the
+   saved state), grown when an atom index [0, n) needs them: by the callbacks that
+   store an atom (set_arrays, copy_arrays, unpack_exchange, unpack_restart) and
+   before the loops over the owned atoms */
+void FixDISPHH::grow_owned(int n)
+{
+  if (n <= nmax_owned) return;
+  nmax_owned = std::max(n, std::min(atom->nmax, n + n / 8 + 64));
+  memory->grow(dlnh_dt, nmax_owned, "disph/h:dlnh_dt");
+  memory->grow(dlnh_dt2, nmax_owned, "disph/h:dlnh_dt2");
+  memory->grow(divv_prev, nmax_owned, "disph/h:divv_prev");
+  memory->grow(saved, nmax_owned, NSAVED, "disph/h:saved");
 }
 
 // atoms created during a run start without h (solved from the limit downwards),
 // without a saved state and without alpha (the switch's initial value at the next solve)
 void FixDISPHH::set_arrays(int i)
 {
+  grow_owned(i + 1);
   h[i]       = 0.0;
   dlnh_dt[i] = dlnh_dt2[i] = 0.0;
   alpha[i]                 = ALPHA_UNSET;
@@ -1153,6 +1174,7 @@ void FixDISPHH::set_arrays(int i)
 
 void FixDISPHH::copy_arrays(int i, int j, int)
 {
+  grow_owned(std::max(i, j) + 1);
   h[j]         = h[i];
   dlnh_dt[j]   = dlnh_dt[i];
   dlnh_dt2[j]  = dlnh_dt2[i];
@@ -1178,6 +1200,7 @@ int FixDISPHH::pack_exchange(int i, double *buf)
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
 {
+  grow_owned(nlocal + 1);
   h[nlocal]                 = buf[0];
   dlnh_dt[nlocal]           = buf[1];
   dlnh_dt2[nlocal]          = buf[2];
@@ -1202,6 +1225,7 @@ int FixDISPHH::pack_restart(int i, double *buf)
 // restart files of earlier versions hold h only, or h and the saved state
 void FixDISPHH::unpack_restart(int nlocal, int nth)
 {
+  grow_owned(nlocal + 1);
   double **extra = atom->extra;
   int m          = 0;
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
@@ -1310,6 +1334,9 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
 
 double FixDISPHH::memory_usage()
 {
-  return static_cast<double>(atom->nmax) * (5 + NSAVED) * sizeof(double) +
-         static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
+  double bytes = static_cast<double>(atom->nmax) * 2 * sizeof(double) +
+                 static_cast<double>(nmax_owned) * (3 + NSAVED) * sizeof(double);
+  for (const auto &a : STEP_ARRAYS)
+    bytes += static_cast<double>(a.ghosts ? nmax_step : nowned_step) * sizeof(double);
+  return bytes;
 }

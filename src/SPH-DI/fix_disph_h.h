@@ -86,7 +86,9 @@ class FixDISPHH : public Fix {
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
 
-  // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
+  // per-particle results (owned atoms; h, alpha, y, grad_h_factor, balsara, the
+  // weights and the sound speed also on ghosts: the arrays of owned atoms only are
+  // not sized for the ghosts, which in a narrow periodic box outnumber them)
   double *h;            // smoothing length (persistent, migrates, restart)
   double *dlnh_dt;      // d ln h/dt the constraint gives along the flow at the
                         // last solve (persistent, migrates; recomputed by the
@@ -110,7 +112,6 @@ class FixDISPHH : public Fix {
   double *x_weight;           // x_j of the sums (owned and ghost atoms)
   double *xt_weight;          // xt_j of the sums (owned and ghost atoms)
   double *sound_speed;        // c_j (owned and ghost atoms)
-  double *list_radius;        // radius each atom had at the last list build
 
   // the state of the last step, written to restart files and kept between runs: a
   // run that starts from it unchanged evaluates its first forces with what the
@@ -177,9 +178,12 @@ class FixDISPHH : public Fix {
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
-  int nmax_step;      // allocated length of the per-step arrays
-  bool all_gas;       // group all: no atom is filtered out
-  bigint ngas = 0;    // atoms in the group, counted at init
+  int nmax_step;             // allocated length of the per-step arrays of owned and ghost atoms
+  int nowned_step = 0;       // and of those of owned atoms only
+  int nmax_owned  = 0;       // allocated length of the persistent arrays of owned atoms only
+  void grow_owned(int n);    // to hold atoms [0, n)
+  bool all_gas;              // group all: no atom is filtered out
+  bigint ngas = 0;           // atoms in the group, counted at init
   const int *gas_mask() const { return all_gas ? nullptr : atom->mask; }
   void check_gas_types();
   void clear_non_gas(int nlocal);
