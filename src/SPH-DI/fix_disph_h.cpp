@@ -31,6 +31,8 @@ using SPHDI::Kernel;
 namespace {
 enum { COMM_SUMS, COMM_VEST, COMM_H };    // COMM_VEST: vest and esph
 constexpr int MAX_LIST_PASSES = 6;
+// particles per block of the threaded solve
+constexpr int SOLVE_BLOCK = 64;
 // ghost-cutoff growths within one force evaluation before the run stops
 constexpr int MAX_GROWTHS = 30;
 
@@ -857,8 +859,9 @@ void FixDISPHH::compute_sums()
       double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
       settings.target          = {nngb, tol, hmin, hcap, maxiter};
       settings.weights         = {x_weight, xt_weight};
-      // the particles in contiguous chunks, one per thread; each solve is the
-      // particle's own, so h and the sums do not depend on the number of threads
+      // the particles in small blocks that the threads take one at a time (a thread
+      // with less of a core takes fewer); each solve is the particle's own, and the
+      // counts are integers and maxima, so nothing depends on the number of threads
       const int nthreads = solve_threads(nlocal);
       if (static_cast<int>(thread_candidates.size()) < nthreads) thread_candidates.resize(nthreads);
       std::vector<bigint> chunk_sum(NSUM * nthreads, 0);
@@ -866,13 +869,15 @@ void FixDISPHH::compute_sums()
 #if defined(_OPENMP)
 #  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
 #endif
-      for (int c = SPHDI::thread_index(); c < nthreads; c += SPHDI::threads_running()) {
+      {
+        const int c = SPHDI::thread_index();
         ListCandidates source(support_list, atom->x, xt_weight);
         bigint *csum = &chunk_sum[NSUM * c];
         double *cmax = &chunk_max[NMAX * c];
-        int ibegin, iend;
-        SPHDI::chunk_range(nlocal, nthreads, c, ibegin, iend);
-        for (int i = ibegin; i < iend; i++) {
+#if defined(_OPENMP)
+#  pragma omp for schedule(dynamic, SOLVE_BLOCK)
+#endif
+        for (int i = 0; i < nlocal; i++) {
           if (!gas(i)) continue;
           const SPHDI::SmoothingSolution s = solve_h(i, settings, source, thread_candidates[c]);
           csum[ITERATIONS] += s.evaluations;

@@ -106,10 +106,10 @@ bool SupportNeighborList::Grid::occupied(const double lo[3], double xi, double y
    such distance in the grid); returns the new end. Only the rows of cells that the
    sphere of radius reach touches are scanned, each over the x range the sphere
    has there. The test appends every candidate and advances the end only for a
-   pair: no branch to mispredict on the ~50% that fail. out grows by a quarter
-   when a row could overflow it (a row appends at most its members) */
+   pair: no branch to mispredict on the ~50% that fail. out grows when a row could
+   overflow it (a row appends at most its members) */
 int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, double zi,
-                                double ri_reach, double reach, std::vector<int> &out, int n) const
+                                double ri_reach, double reach, PairBuffer &out, int n) const
 {
   const double *px = g.px.data(), *py = g.py.data(), *pz = g.pz.data();
   const double *preach = g.preach.data();
@@ -132,14 +132,10 @@ int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, d
       const double halfwidth = std::sqrt(reach_sq - d2);
       const int row          = (cz * ny + cy) * nx;
       // the cells of one row are contiguous in the member arrays
-      const int mbegin  = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
-      const int mend    = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
-      const size_t need = static_cast<size_t>(n) + (mend - mbegin);
-      if (need > out.size()) {
-        out.reserve(std::max(need, out.size() + out.size() / 4 + 256));
-        out.resize(out.capacity());
-      }
-      int *o = out.data();
+      const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
+      const int mend   = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
+      out.ensure(n, static_cast<size_t>(n) + (mend - mbegin));
+      int *o = out.data.get();
       for (int m = mbegin; m < mend; m++) {
         const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
         const double cut = std::max(ri_reach, preach[m]);
@@ -149,6 +145,16 @@ int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, d
     }
   }
   return n;
+}
+
+void SupportNeighborList::PairBuffer::ensure(size_t used, size_t need)
+{
+  if (need <= capacity) return;
+  const size_t grown = std::max(need, 2 * capacity + 1024);
+  std::unique_ptr<int[]> larger(new int[grown]);
+  std::copy(data.get(), data.get() + used, larger.get());
+  data     = std::move(larger);
+  capacity = grown;
 }
 
 /* the pairs of the owned atoms [chunk.first, last) into chunk.pairs; offset_[i + 1]
@@ -191,13 +197,12 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   for (int i = 0; i < nlocal; i++)
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
   offset_.assign(nlocal + 1, 0);
-  // one chunk per thread, of equal numbers of owned atoms
-  const int nchunk = std::max(1, std::min(nthreads, nlocal));
+  // chunks of equal numbers of owned atoms, CHUNKS_PER_THREAD per thread
+  nthreads     = std::max(1, nthreads);
+  chunk_atoms_ = std::max(1, nthreads == 1 ? nlocal : nlocal / (CHUNKS_PER_THREAD * nthreads) + 1);
+  const int nchunk = std::max(1, (nlocal + chunk_atoms_ - 1) / chunk_atoms_);
   chunks_.resize(nchunk);
-  for (int c = 0; c < nchunk; c++) {
-    int end;
-    chunk_range(nlocal, nchunk, c, chunks_[c].first, end);
-  }
+  for (int c = 0; c < nchunk; c++) chunks_[c].first = c * chunk_atoms_;
   auto member = [mask, bit](int j) {
     return !mask || (mask[j] & bit);
   };
@@ -252,7 +257,6 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   // level's reach (in y and z), coarse cells of the full reach where a particle
   // searches it with a radius below rmax / COARSE_RATIO, blocks of the largest reach
   const int njobs = 3 * nlevel_;
-  nthreads        = std::max(1, nthreads);
 #if defined(_OPENMP)
 #  pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads) if (nthreads > 1)
 #endif
@@ -271,18 +275,18 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   }
 
   // search: i meets level l within max(R_i, rmax_l) + skin, each chunk of owned atoms
-  // by one thread into its own buffer
+  // into its own buffer, the chunks taken by the threads one at a time
 #if defined(_OPENMP)
-#  pragma omp parallel for schedule(static, 1) num_threads(nthreads) if (nchunk > 1)
+#  pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads) if (nchunk > 1)
 #endif
   for (int c = 0; c < nchunk; c++) {
-    const int last = c + 1 < nchunk ? chunks_[c + 1].first : nlocal;
+    const int last = std::min(nlocal, chunks_[c].first + chunk_atoms_);
     search_chunk(chunks_[c], last, x, radius, level_of, mask, bit);
   }
   // the offsets counted from each chunk's start, made global
   int base = 0;
   for (int c = 0; c < nchunk; c++) {
-    const int last = c + 1 < nchunk ? chunks_[c + 1].first : nlocal;
+    const int last = std::min(nlocal, chunks_[c].first + chunk_atoms_);
     for (int i = chunks_[c].first; i < last; i++) offset_[i + 1] += base;
     base = offset_[last];
   }

@@ -21,7 +21,7 @@
    The caller rebuilds when a support outgrows it; the list is then good for as
    long as the particles need to move skin/2 or the supports to use the margin.
 
-   Threads: the owned atoms are split into contiguous chunks, one per thread, each
+   Threads: the owned atoms are split into contiguous chunks, a few per thread, each
    searched into a buffer of its own (the list is those buffers, not a copy of
    them); the pairs of each atom come in the order of the serial search, so the
    list is the same for any number of threads.
@@ -30,6 +30,8 @@
 #define SPHDI_NEIGHBORS_H
 
 #include <cmath>
+#include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace SPHDI {
@@ -57,9 +59,8 @@ class SupportNeighborList {
   }
   const int *neighbors(int i) const
   {
-    int c = static_cast<int>(chunks_.size()) - 1;
-    while (c > 0 && i < chunks_[c].first) c--;
-    return chunks_[c].pairs.data() + (offset_[i] - offset_[chunks_[c].first]);
+    const Chunk &c = chunks_[i / chunk_atoms_];
+    return c.pairs.data.get() + (offset_[i] - offset_[c.first]);
   }
   long long size() const { return offset_.empty() ? 0 : offset_.back(); }
   // radius each owned atom had when the list was built, and the skin
@@ -102,14 +103,24 @@ class SupportNeighborList {
   static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
   // a level searched from particle i through its coarse grid: rmax > COARSE_RATIO R_i
   static constexpr double COARSE_RATIO = 1.5;
+  // a buffer of ints that grows by doubling and is never initialised: the pages of
+  // its spare capacity are not touched, so they cost no resident memory
+  struct PairBuffer {
+    std::unique_ptr<int[]> data;
+    size_t capacity = 0;
+    void ensure(size_t used, size_t need);    // keeping the first `used` entries
+  };
   // the pairs of the owned atoms [first, next chunk's first): those of atom i at
-  // pairs[offset_[i] - offset_[first], ...). pairs is only a buffer (its size is its
-  // capacity), so a rebuild neither reallocates nor clears it unless it grows
+  // pairs.data[offset_[i] - offset_[first], ...); a rebuild reuses the buffer
   struct Chunk {
     int first = 0;
-    std::vector<int> pairs;
+    PairBuffer pairs;
   };
-  std::vector<Chunk> chunks_;
+  std::vector<Chunk> chunks_;    // chunk c: the owned atoms [c chunk_atoms_, (c + 1) chunk_atoms_)
+  int chunk_atoms_ = 1;
+  // chunks per thread: the threads take them one at a time (a thread that gets less
+  // of a core, on a busy machine, takes fewer)
+  static constexpr int CHUNKS_PER_THREAD = 8;
   std::vector<int> offset_;
   std::vector<double> radius_;
   std::vector<double> built_x_;    // positions of the owned atoms at the build
@@ -120,7 +131,7 @@ class SupportNeighborList {
   void search_chunk(Chunk &chunk, int last, const double *const *x, const double *radius,
                     const std::vector<int> &level_of, const int *mask, int bit);
   int search(const Grid &g, int self, double xi, double yi, double zi, double ri_reach,
-             double reach, std::vector<int> &out, int n) const;
+             double reach, PairBuffer &out, int n) const;
 };
 
 }    // namespace SPHDI
