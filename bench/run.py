@@ -235,7 +235,12 @@ def thread_table(out, sizes, repeats, steps, nngb):
                                                nngb, steps, threads=t))
             one, two = (summary(samples[t], samples[1], scene.n, steps) for t in THREADS)
             speedup = statistics.median(a["loop"] / b["loop"] for a, b in zip(samples[1], samples[2]))
-            rows.append(dict(n=scene.n, scheme=scheme, one=one, two=two, speedup=speedup))
+            # the CPU time of all threads: the work threading adds (with threads that
+            # sleep while they wait, OMP_WAIT_POLICY=passive, it does not depend on
+            # the load of the machine as the wall time does)
+            cpu_ratio = statistics.median(b["cpu"] / a["cpu"] for a, b in zip(samples[1], samples[2]))
+            rows.append(dict(n=scene.n, scheme=scheme, one=one, two=two, speedup=speedup,
+                             cpu_ratio=cpu_ratio))
     return rows
 
 
@@ -243,15 +248,17 @@ def thread_markdown(rows, load):
     lines = ["## OpenMP threads (1 rank)", "",
              f"Microseconds per particle-step of the run loop (wall, medians of the repeats, 1 and "
              f"2 threads interleaved), the speed-up (median of the per-repeat ratios 1 thread / 2 "
-             f"threads of the loop time) and the split of each (Pair; fix disph/h's h solve + sums "
-             f"and list build); load average at the end {load}.", "",
-             "| N | scheme | 1 thread us | 2 threads us | speed-up | 1: Pair, solve, list | "
-             "2: Pair, solve, list |", "|---|---|---|---|---|---|---|"]
+             f"threads of the loop time), the ratio 2 threads / 1 thread of the CPU time of all "
+             f"threads (the work threading adds), and the split of each (Pair; fix disph/h's h "
+             f"solve + sums and list build); OMP_WAIT_POLICY "
+             f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}, load average at the end {load}.", "",
+             "| N | scheme | 1 thread us | 2 threads us | speed-up | CPU 2 / 1 | 1: Pair, solve, list | "
+             "2: Pair, solve, list |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         split = [", ".join(f"{r[k]['split_us'][s]:.2f}" for s in ("Pair", "h solve + sums", "list build"))
                  for k in ("one", "two")]
         lines.append(f"| {r['n']} | {r['scheme']} | {r['one']['wall_us']:.2f} | {r['two']['wall_us']:.2f} | "
-                     f"{r['speedup']:.2f} | {split[0]} | {split[1]} |")
+                     f"{r['speedup']:.2f} | {r['cpu_ratio']:.2f} | {split[0]} | {split[1]} |")
     return "\n".join(lines) + "\n"
 
 
