@@ -21,10 +21,11 @@ def perturbed_lattice(n_per_side, dim, box=1.0, jitter=0.0, seed=1):
 
 def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types=None,
           gamma=5 / 3, pair="disph disph", nngb=None, fix_h_extra="", hmax=None, newton="on",
-          rho_guess=None, units="lj", coeffs=None, thickness=1.0):
+          rho_guess=None, units="lj", coeffs=None, thickness=1.0, threads=1):
     """A ready-to-run LAMMPS instance with pair disph, fix disph/h and fix sph, in the
     unit style ``units``; ``coeffs`` replaces the line ``pair_coeff * * GAMMA``;
-    ``thickness`` is the z extent of a 2-D box."""
+    ``thickness`` is the z extent of a 2-D box; ``threads``: OpenMP threads
+    (package omp)."""
     n = len(mass)
     types = np.ones(n, dtype=int) if types is None else np.asarray(types)
     masses = {t: mass[types == t][0] for t in np.unique(types)}
@@ -42,6 +43,7 @@ def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types
                 lo[k] -= pad
                 hi[k] += pad
     lmp.commands_string(f"""
+        package omp {int(threads)}
         units {units}
         dimension {dim}
         boundary {bnd}
@@ -51,6 +53,7 @@ def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types
         region box block {lo[0]} {hi[0]} {lo[1]} {hi[1]} {lo[2]} {hi[2]}
         create_box {int(types.max())} box
         """)
+    assert lmp.extract_setting("nthreads") == threads
     for t, m in masses.items():
         lmp.command(f"mass {t} {float(m)!r}")
     ids = np.arange(1, n + 1, dtype=np.int32)

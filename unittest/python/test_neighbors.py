@@ -1,6 +1,6 @@
 """The variable-support neighbor list at a 100:1 density contrast in 3-D: no pair
 inside max(2h_i, 2h_j) is missed, and the list holds at most twice the pairs that
-interact."""
+interact; also built by 2 OpenMP threads."""
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
@@ -64,8 +64,8 @@ def test_no_missed_pairs_and_tight_list_at_100_to_1():
     assert ratio <= 2.0
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim):
+@pytest.mark.parametrize("dim,threads", [(2, 1), (3, 1), (3, 2)])
+def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim, threads):
     """Two lattices whose smoothing lengths differ by exactly 2 (densities 2^D : 1, as
     in the Sod tube): each population sits at the centre of a list level, and
     the pairs across the interface, where the levels meet, are all found."""
@@ -77,7 +77,7 @@ def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim):
     mass = np.full(N, 1.0 / N)
     number_density = np.r_[np.full(len(dense), 24.0**dim), np.full(len(sparse), 12.0**dim)]
     lmp = S.build(x, np.zeros((N, 3)), mass, mass * 1.0, dim, (1, 1, 1),
-                  rho_guess=number_density * mass)
+                  rho_guess=number_density * mass, threads=threads)
     lmp.command("neighbor 0.002 bin")
     st = S.run0(lmp)
     interacting_per_particle = lmp.numpy.extract_fix("h", 0, 1, 6)
@@ -89,7 +89,8 @@ def test_no_missed_pairs_at_a_power_of_two_density_ratio(dim):
     assert round(interacting_per_particle * N) == interacting_ordered
 
 
-def test_reused_list_misses_no_pair_over_many_steps_of_a_moving_gas():
+@pytest.mark.parametrize("threads", [1, 2])
+def test_reused_list_misses_no_pair_over_many_steps_of_a_moving_gas(threads):
     """The list kept over steps (rebuilt only when LAMMPS reneighbors or its own
     skin test fails) on a jittered lattice with random velocities: at every step
     the neighbors inside 2h_i and the pairs inside max(2h_i, 2h_j) are those of a
@@ -100,7 +101,7 @@ def test_reused_list_misses_no_pair_over_many_steps_of_a_moving_gas():
     v = rng.normal(0, 0.5, (N, 3))
     mass = np.full(N, 1.0 / N)
     esph = mass * rng.uniform(0.5, 2.0, N)
-    lmp = S.build(x, v, mass, esph, 3, (1, 1, 1), nngb=40)
+    lmp = S.build(x, v, mass, esph, 3, (1, 1, 1), nngb=40, threads=threads)
     h0 = 0.5 * (40 / (4 / 3 * np.pi * N)) ** (1 / 3)
     # a skin of h0/2: the fastest particles (~2 in these units) move 0.1 h0 a step
     lmp.commands_string(f"neighbor {0.5 * h0!r} bin\ntimestep {0.05 * h0!r}\n"
