@@ -594,14 +594,20 @@ double FixDISPHH::list_complete_radius(int i, double max_displacement) const
    One reduction of two maxima */
 bool FixDISPHH::list_expired(int nlocal, double &max_displacement) const
 {
-  const GasTest gas = gas_test();
-  double local[2]   = {0.0, -1.0e300}, global[2];    // D, max_k 2h_k - R_k + |d_k|
+  const GasTest gas  = gas_test();
+  const int nthreads = solve_threads(nlocal);
+  double dmax = 0.0, excess = -1.0e300;    // D, max_k 2h_k - R_k + |d_k| (maxima: exact)
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1) \
+      reduction(max : dmax, excess)
+#endif
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
     const double d = support_list.displacement(i, atom->x);
-    local[0]       = std::max(local[0], d);
-    local[1]       = std::max(local[1], Kernel::support * h[i] - support_list.built_radius(i) + d);
+    dmax           = std::max(dmax, d);
+    excess         = std::max(excess, Kernel::support * h[i] - support_list.built_radius(i) + d);
   }
+  double local[2] = {dmax, excess}, global[2];
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
   max_displacement = global[0];
   return global[1] + global[0] > support_list.skin();
@@ -1041,7 +1047,12 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
    cflcheck times it; later steps are counted and reported at the end of the run */
 double FixDISPHH::local_courant_limit(int nlocal, double courant_number) const
 {
-  double limit = NO_COURANT_LIMIT;
+  double limit       = NO_COURANT_LIMIT;
+  const int nthreads = solve_threads(nlocal);
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1) \
+      reduction(min : limit)
+#endif
   for (int i = 0; i < nlocal; i++) {
     const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
     if (vsig > 0.0) limit = std::min(limit, courant_number * Kernel::support * h[i] / vsig);
