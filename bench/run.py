@@ -591,6 +591,17 @@ def publish(results, markdown_text, doc, out):
                     "<!-- end: written by make bench -->", body)
 
 
+def write_mode(out, name, result, to_markdown):
+    """The result of one of the modes --footprint, --threads, --compare: as
+    OUT/NAME.json and, with the load average at the end, as OUT/NAME.md (printed)."""
+    with open(f"{out}/{name}.json", "w") as fh:
+        json.dump(result, fh, indent=1)
+    text = to_markdown(result, " ".join(f"{x:.1f}" for x in os.getloadavg()))
+    with open(f"{out}/{name}.md", "w") as fh:
+        fh.write(text)
+    print(text)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="out/bench")
@@ -616,33 +627,14 @@ def main(argv=None):
     sizes = args.sizes or ([12, 24, 48] if args.quick else [24, 48, 192])
     repeats = 1 if args.quick else args.repeats
     if args.footprint is not None:
-        builds = footprint(out, args.footprint or ["."], sizes, repeats, args.steps, args.nngb)
-        with open(f"{out}/footprint.json", "w") as fh:
-            json.dump(builds, fh, indent=1)
-        text = footprint_markdown(builds, " ".join(f"{x:.1f}" for x in os.getloadavg()))
-        with open(f"{out}/footprint.md", "w") as fh:
-            fh.write(text)
-        print(text)
-        return
+        return write_mode(out, "footprint", footprint(out, args.footprint or ["."], sizes, repeats,
+                                                      args.steps, args.nngb), footprint_markdown)
     if args.threads:
-        rows = thread_table(out, sizes, repeats, args.steps, args.nngb)
-        with open(f"{out}/threads.json", "w") as fh:
-            json.dump(rows, fh, indent=1)
-        text = thread_markdown(rows, " ".join(f"{x:.1f}" for x in os.getloadavg()))
-        with open(f"{out}/threads.md", "w") as fh:
-            fh.write(text)
-        print(text)
-        return
+        return write_mode(out, "threads", thread_table(out, sizes, repeats, args.steps, args.nngb),
+                          thread_markdown)
     if args.compare:
-        result = compare(out, args.compare, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
-        load = " ".join(f"{x:.1f}" for x in os.getloadavg())
-        with open(f"{out}/compare.json", "w") as fh:
-            json.dump(result, fh, indent=1)
-        text = compare_markdown(result, load)
-        with open(f"{out}/compare.md", "w") as fh:
-            fh.write(text)
-        print(text)
-        return
+        return write_mode(out, "compare", compare(out, args.compare, sizes, repeats, args.steps, args.nngb,
+                                                  sizes[len(sizes) // 2]), compare_markdown)
     results = dict(machine=f"{os.cpu_count()} cores, {sys.platform}", nngb=args.nngb,
                    steps=args.steps)
     results["cost"] = cost_table(out, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
