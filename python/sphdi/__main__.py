@@ -381,9 +381,9 @@ def main(argv=None):
                                 _options(args)):
             print(path)
     elif args.command == "starts":
-        from . import docs
+        from . import docs, tables
 
-        table = validate.sod_starts_table(validate.sod_starts(args.n or validate.SOD_STARTS_N, out=args.out))
+        table = tables.sod_starts_table(validate.sod_starts(args.n or validate.SOD_STARTS_N, out=args.out))
         print(table)
         if args.publish:
             docs.fill_block(args.publish, validate.STARTS_BEGIN, validate.STARTS_END, table)

@@ -12,14 +12,14 @@ written by :func:`sphdi.run.input_script` (plus the extra dump columns, fix
 disph/h and pair keywords of :func:`case_script`) and run by the venv's ``lmp``
 in its own process (:func:`run_case`), so that a LAMMPS error ends that case only
 and is recorded with its message.  Each ``*_case`` function returns a record
-(test, scheme, parameter, N, outcome accurate|stable|failed, reason, measured
-numbers, steps, wall time: a :class:`Record`); :func:`write_doc` fills the
+of its kind (:mod:`sphdi.records`: what was run, the test, scheme, parameter,
+N, steps and wall time; how it ended, accurate|stable|failed and why; what it
+measured); :func:`write_doc` fills the
 generated blocks of the page with them (the prose around them is written there).
 ``--quick`` uses the reduced sizes that ``unittest/python/test_extremes.py``
 asserts; the default is the full size (minutes, not run in CI).
 """
 import dataclasses
-import json
 import os
 import re
 import sys
@@ -28,6 +28,10 @@ import numpy as np
 
 from . import analysis, docs, lammps_data, run, scenes, sph
 from .exact import noh, sedov
+from .records import Contact, Graded, LongRun, Noh, Pairing, Scale, Sedov, TimeStep, Vacuum
+from .records import load as load_file
+from .records import save as save_file
+from .tables import envelope_summary, envelope_table, fmt
 
 COLUMNS = "id type x y z vx vy vz c_rho c_e"
 FIX_H_STATS = "fix hstats all ave/time 1 1 1 f_h[10] f_h[11] f_h[12] file fix_h.txt format \" %.10g\""
@@ -93,57 +97,18 @@ def finite(snapshot, keys=("x", "y", "z", "vx", "vy", "vz", "c_rho", "c_e")):
     return all(np.all(np.isfinite(snapshot[k])) for k in keys if k in snapshot)
 
 
-def _fmt(value):
-    if isinstance(value, str):
-        return value
-    if value is None or (isinstance(value, float) and not np.isfinite(value)):
-        return "-"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    a = abs(value)
-    if a != 0 and (a < 1e-2 or a >= 1e4):
-        return f"{value:.2e}"
-    return f"{value:.3g}"
-
-
 def _short(message):
     """A LAMMPS ERROR/WARNING line without its prefix and source location."""
     message = re.sub(r"\s*\(src/[^)]*\)", "", message)
     return re.sub(r"^(ERROR|WARNING)( on proc \d+)?: ", "", message).strip()
 
 
-@dataclasses.dataclass
-class Record:
-    """One case of the envelope, a row of doc/stability.md.
-
-    ``outcome``: "accurate", "stable" (finite but outside the tolerance) or
-    "failed" (LAMMPS stopped); ``why``: the reason; ``numbers``: what was
-    measured, {the name the table prints: value}; ``error``: the ERROR line of a
-    failed run; ``warnings``: the distinct WARNING lines of its log."""
-    test: str
-    scheme: str
-    param: str
-    N: int
-    outcome: str
-    why: str
-    numbers: dict
-    wall: float = 0.0
-    steps: int = 0
-    error: str = None
-    warnings: list = dataclasses.field(default_factory=list)
-
-    def __getitem__(self, key):
-        """``rec["outcome"]`` is ``rec.outcome``: the studies built on the cases read records by key."""
-        if key not in self.__dataclass_fields__:
-            raise KeyError(key)
-        return getattr(self, key)
-
-
-def record(test, scheme, param, scene, case, outcome, why, numbers):
-    return Record(test, scheme, param, scene.n, outcome, why, numbers,
-                  wall=case.wall if case is not None else 0.0, steps=case.steps if case is not None else 0,
-                  error=case.error if case is not None else None,
-                  warnings=[_short(w) for w in case.warnings] if case is not None else [])
+def record(cls, test, scheme, param, scene, case, outcome, why, **measured):
+    """The record of kind ``cls`` (:mod:`sphdi.records`) of ``case`` on ``scene``."""
+    return cls(test=test, scheme=scheme, param=param, N=scene.n, outcome=outcome, why=why,
+               wall=case.wall if case is not None else 0.0, steps=case.steps if case is not None else 0,
+               error=case.error if case is not None else None,
+               warnings=[_short(w) for w in case.warnings] if case is not None else [], **measured)
 
 
 def _failed(case):
@@ -182,7 +147,7 @@ def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None,
     param = f"{dimension}-D, P ratio {scene.meta['pressure_ratio']:.1e}"
     bad, why = _failed(case)
     if bad:
-        return record("sedov", label, param, scene, case, "failed", why, {})
+        return record(Sedov, "sedov", label, param, scene, case, "failed", why)
     snap = case.snapshots[-1]
     t = float(case.thermo["time"][-1])
     R = float(sedov.shock_radius(t, dimension=dimension, gamma=scene.gamma))
@@ -197,10 +162,10 @@ def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None,
     rho2 = (scene.gamma + 1) / (scene.gamma - 1)
     internal_max = float(np.max(snap["c_rho"]) / rho2)
     err = R_sim / R - 1.0
-    numbers = {"R_sim/R-1": err, "L1(rho)": l1, "peak rho/rho2": float(rho_b.max() / rho2),
-               "max internal rho/rho2": internal_max, "max 1/(n dV)": analysis.conditioning(snap, scene),
-               "max 1/(n dV) t=0": analysis.conditioning(case.snapshots[0], scene),
-               "dE/E": analysis.energy_error(case.thermo)}
+    numbers = dict(radius_error=err, l1_rho=l1, peak_rho=float(rho_b.max() / rho2), internal_rho_max=internal_max,
+                   conditioning=analysis.conditioning(snap, scene),
+                   conditioning_t0=analysis.conditioning(case.snapshots[0], scene),
+                   energy_error=analysis.energy_error(case.thermo))
     if abs(err) < 0.05 and internal_max < 3.0:
         outcome, why = "accurate", ""
     else:
@@ -210,7 +175,7 @@ def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None,
         if internal_max >= 3.0:
             why.append(f"volume-element density up to {internal_max:.3g} rho2 in the cold gas")
         outcome, why = "stable", "; ".join(why)
-    rec = record("sedov", label, param, scene, case, outcome, why, numbers)
+    rec = record(Sedov, "sedov", label, param, scene, case, outcome, why, **numbers)
     if figures is not None:
         figures.append(("sedov", dimension, label, rc, rho_b, r, rho_k, snap["c_rho"], t, scene))
     return rec
@@ -230,7 +195,7 @@ def noh_case(dimension, n, scheme, pair_extra, out, t_end=0.6, figures=None, cac
     param = f"{dimension}-D, t = {t_end:g}"
     bad, why = _failed(case)
     if bad:
-        return record("noh", label, param, scene, case, "failed", why, {})
+        return record(Noh, "noh", label, param, scene, case, "failed", why)
     snap = case.snapshots[-1]
     t = float(case.thermo["time"][-1])
     r = analysis.radius(snap, dimension)
@@ -247,14 +212,14 @@ def noh_case(dimension, n, scheme, pair_extra, out, t_end=0.6, figures=None, cac
     pre_exact = noh.profile(r[pre], t, scene.meta)["rho"]
     pre_err = float(np.median(rho_int[pre] / pre_exact) - 1.0)
     u_pre = float(np.median(u[pre]))
-    numbers = {"post-shock rho/rho_post-1": dens, "centre rho err": wall_rho, "centre u err (wall heating)": wall_u,
-               "pre-shock rho err": pre_err, "pre-shock u": u_pre, "max 1/(n dV)": analysis.conditioning(snap, scene),
-               "dE/E": analysis.energy_error(case.thermo)}
+    numbers = dict(post_rho_error=dens, centre_rho_error=wall_rho, centre_u_error=wall_u, pre_rho_error=pre_err,
+                   pre_u=u_pre, conditioning=analysis.conditioning(snap, scene),
+                   energy_error=analysis.energy_error(case.thermo))
     if abs(dens) < 0.10:
         outcome, why = "accurate", f"wall heating: u {wall_u:+.0%}, rho {wall_rho:+.0%} at the centre"
     else:
         outcome, why = "stable", f"post-shock density off by {dens:+.0%}"
-    rec = record("noh", label, param, scene, case, outcome, why, numbers)
+    rec = record(Noh, "noh", label, param, scene, case, outcome, why, **numbers)
     if figures is not None:
         figures.append(("noh", dimension, label, r, rho_int, u, t, scene))
     return rec
@@ -282,17 +247,16 @@ def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=Non
     dt = case.thermo.get("dt", np.array([np.nan])) if case.thermo else np.array([np.nan])
     bad, why = _failed(case)
     if bad:
-        return record("contact", label, param, scene, case, "failed", why, {"blip t=0": blip0})
+        return record(Contact, "contact", label, param, scene, case, "failed", why, t_end=t_end, blip0=blip0)
     s0, s1 = case.snapshots[0], case.snapshots[-1]
     v = np.column_stack([s1["vx"], s1["vy"]])
     m = analysis.square_metrics(s0["x"], s0["y"], s1["x"], s1["y"], s0["type"] == 1, s1["c_st[3]"], v,
                                 side=scene.meta["side"], p_true=p0)
     blip1 = float(np.max(np.abs(s1["c_st[3]"] / p0 - 1.0)))
     c_out = np.sqrt(scene.gamma * p0 / scene.meta.get("rho_out", 1.0))
-    numbers = {"blip t=0": blip0, f"blip t={t_end:g}": blip1, "corner retention": m["corner_retention"],
-               "inside fraction": m["inside_fraction"], "v_rms/c_out": m["v_rms"] / c_out,
-               "max 1/(n dV)": analysis.conditioning(s1, scene),
-               "dt (first)": float(dt[0]), "dt (min)": float(np.min(dt))}
+    numbers = dict(t_end=t_end, blip0=blip0, blip_end=blip1, corner_retention=m["corner_retention"],
+                   inside_fraction=m["inside_fraction"], v_rms=m["v_rms"] / c_out,
+                   conditioning=analysis.conditioning(s1, scene), dt_first=float(dt[0]), dt_min=float(np.min(dt)))
     if m["corner_retention"] >= 0.5 and blip0 < 0.05:
         outcome, why = "accurate", ""
     else:
@@ -302,7 +266,7 @@ def contact_case(n, ratio, mode, scheme, out, t_end=1.0, jitter=0.1, figures=Non
         if m["corner_retention"] < 0.5:
             why.append(f"square rounds off (corner retention {m['corner_retention']:.2f})")
         outcome, why = "stable", "; ".join(why)
-    rec = record("contact", label, param, scene, case, outcome, why, numbers)
+    rec = record(Contact, "contact", label, param, scene, case, outcome, why, **numbers)
     if figures is not None:
         figures.append(("contact", ratio, mode, label, s1, scene))
     return rec
@@ -325,7 +289,7 @@ def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag=
     param = f"{dimension}-D, fix disph/h {tag}"
     bad, why = _failed(case)
     if bad:
-        return record("vacuum", scheme, param, scene, case, "failed", why, {})
+        return record(Vacuum, "vacuum", scheme, param, scene, case, "failed", why)
     s0, s1 = case.snapshots[0], case.snapshots[-1]
     t = float(case.thermo["time"][-1])
     r = analysis.radius(s1, dimension)
@@ -336,35 +300,35 @@ def blob_case(dimension, n, scheme, out, t_end=0.1, fix_h_extra="hmax 0.3", tag=
     p = s1["c_st[3]"]
     rho_k1 = analysis.kernel_density(s1, scene)
     ratio1 = s1["c_rho"] / rho_k1
-    numbers = {"r_out/bound": float(r.max() / front), "dE/E": analysis.energy_error(case.thermo),
-               "edge rho/rho_true t=0": float(np.median(s0["c_rho"][edge0]) / scene.meta["rho"]),
-               "edge P/P0 t=0": float(np.median(s0["c_st[3]"][edge0]) / scene.meta["pressure"]),
-               "min P/P0": float(p.min() / scene.meta["pressure"]),
-               "max rho/rho_kernel": float(ratio1.max()), "min rho/rho_kernel": float(ratio1.min()),
-               "max 1/(n dV)": analysis.conditioning(s1, scene),
-               "h_max/h0": float(s1["c_st[1]"].max() / np.median(s0["c_st[1]"])),
-               "median neighbors": float(np.median(s1["c_st[12]"]))}
+    numbers = dict(front=float(r.max() / front), energy_error=analysis.energy_error(case.thermo),
+                   edge_rho0=float(np.median(s0["c_rho"][edge0]) / scene.meta["rho"]),
+                   edge_p0=float(np.median(s0["c_st[3]"][edge0]) / scene.meta["pressure"]),
+                   p_min=float(p.min() / scene.meta["pressure"]),
+                   rho_kernel_max=float(ratio1.max()), rho_kernel_min=float(ratio1.min()),
+                   conditioning=analysis.conditioning(s1, scene),
+                   h_max=float(s1["c_st[1]"].max() / np.median(s0["c_st[1]"])),
+                   neighbors=float(np.median(s1["c_st[12]"])))
     clamped_end = 0
     if case.fix_h is not None:
         clamped_end = int(case.fix_h["clamped"][-1])
-        numbers.update({"clamped (max)": int(case.fix_h["clamped"].max()), "clamped (end)": clamped_end,
-                        "max 1/(n dV) (run)": float(case.fix_h["kappa"].max())})
+        numbers.update(clamped_max=int(case.fix_h["clamped"].max()), clamped_end=clamped_end,
+                       conditioning_run=float(case.fix_h["kappa"].max()))
     # a gas whose particles have lost most of their neighbors is no longer resolved
     nngb = sph.default_nngb(scene.dimension)
-    resolved = numbers["median neighbors"] >= 0.5 * nngb
-    ok = numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2 and resolved
+    resolved = numbers["neighbors"] >= 0.5 * nngb
+    ok = numbers["front"] <= 1.0 and numbers["energy_error"] < 1e-2 and resolved
     outcome = "accurate" if ok else "stable"
     why = []
-    if numbers["r_out/bound"] > 1.0:
+    if numbers["front"] > 1.0:
         why.append("front faster than 2c/(gamma-1)")
-    if numbers["dE/E"] >= 1e-2:
+    if numbers["energy_error"] >= 1e-2:
         why.append("energy error")
     if not resolved:
-        why.append(f"unresolved: median {numbers['median neighbors']:g} neighbors (NNGB {nngb:g})")
+        why.append(f"unresolved: median {numbers['neighbors']:g} neighbors (NNGB {nngb:g})")
     if clamped_end:
         why.append(f"{clamped_end} of {scene.n} particles held at the h limit at the end")
     why = "; ".join(why)
-    rec = record("vacuum", scheme, param, scene, case, outcome, why, numbers)
+    rec = record(Vacuum, "vacuum", scheme, param, scene, case, outcome, why, **numbers)
     if figures is not None:
         figures.append(("blob", dimension, scheme, s1, scene, t))
     return rec
@@ -391,21 +355,21 @@ def nngb_case(n, nngb, kernel, gradient, out, t_end=4.0, figures=None, cache=Non
     param = f"3-D NNGB {nngb}, {label}"
     bad, why = _failed(case)
     if bad:
-        return record("resolution", "disph", param, scene, case, "failed", why, {})
+        return record(Pairing, "resolution", "disph", param, scene, case, "failed", why)
     s0, s1 = case.snapshots[0], case.snapshots[-1]
     d0 = analysis.nearest_neighbor_distance(s0, scene) / spacing
     d1 = analysis.nearest_neighbor_distance(s1, scene) / spacing
     c0 = np.sqrt(scene.gamma * 1.0)
     v = np.sqrt(s1["vx"] ** 2 + s1["vy"] ** 2 + s1["vz"] ** 2)
     paired = float(np.mean(d1 < 0.5))
-    numbers = {"paired (d_nn<0.5a)": paired, "paired t=0": float(np.mean(d0 < 0.5)),
-               "median d_nn/a": float(np.median(d1)), "v_rms/c": float(np.sqrt(np.mean(v**2)) / c0),
-               "dE/E": analysis.energy_error(case.thermo), "dt": float(case.thermo["dt"][-1])}
+    numbers = dict(paired=paired, paired0=float(np.mean(d0 < 0.5)), d_nn=float(np.median(d1)),
+                   v_rms=float(np.sqrt(np.mean(v**2)) / c0), energy_error=analysis.energy_error(case.thermo),
+                   dt=float(case.thermo["dt"][-1]))
     if paired > 0.05:
         outcome, why = "stable", f"pairing: {paired:.0%} of particles within 0.5 spacing of a neighbor"
     else:
         outcome, why = "accurate", ""
-    rec = record("resolution", "disph", param, scene, case, outcome, why, numbers)
+    rec = record(Pairing, "resolution", "disph", param, scene, case, outcome, why, **numbers)
     if figures is not None:
         figures.append(("nngb", nngb, label, d1))
     return rec
@@ -419,7 +383,7 @@ def graded_case(per_ring, scheme, out, t_end=0.3, figures=None, cache=None):
     param = f"2-D, h over {scene.meta['h_ratio']:.0f}x"
     bad, why = _failed(case)
     if bad:
-        return record("resolution", scheme, param, scene, case, "failed", why, {})
+        return record(Graded, "resolution", scheme, param, scene, case, "failed", why)
     s1 = case.snapshots[-1]
     ring = scene.meta["ring"]
     rings = scene.meta["rings"]
@@ -431,14 +395,13 @@ def graded_case(per_ring, scheme, out, t_end=0.3, figures=None, cache=None):
     c_local = np.sqrt(scene.gamma * (scene.gamma - 1.0) * scene.u)
     v = np.sqrt(s1["vx"] ** 2 + s1["vy"] ** 2)
     h = s1["c_st[1]"]
-    numbers = {"h_max/h_min": float(h.max() / h.min()), "middle rings": int(middle.sum() / scene.meta["per_ring"]),
-               "v/c rms (middle)": float(np.sqrt(np.mean((v[middle] / c_local[middle]) ** 2))),
-               "|P-P0|/P0 median (middle)":
-                   float(np.median(np.abs(s1["c_st[3]"][middle] / scene.meta["pressure"] - 1))),
-               "dE/E": analysis.energy_error(case.thermo), "steps": case.steps}
-    ok = numbers["v/c rms (middle)"] < 0.05 and numbers["|P-P0|/P0 median (middle)"] < 0.05
-    rec = record("resolution", scheme, param, scene, case, "accurate" if ok else "stable",
-                 "" if ok else "equilibrium not kept", numbers)
+    numbers = dict(h_ratio=float(h.max() / h.min()), middle_rings=int(middle.sum() / scene.meta["per_ring"]),
+                   v_rms_middle=float(np.sqrt(np.mean((v[middle] / c_local[middle]) ** 2))),
+                   p_error_middle=float(np.median(np.abs(s1["c_st[3]"][middle] / scene.meta["pressure"] - 1))),
+                   energy_error=analysis.energy_error(case.thermo), steps_run=case.steps)
+    ok = numbers["v_rms_middle"] < 0.05 and numbers["p_error_middle"] < 0.05
+    rec = record(Graded, "resolution", scheme, param, scene, case, "accurate" if ok else "stable",
+                 "" if ok else "equilibrium not kept", **numbers)
     if figures is not None:
         figures.append(("graded", scheme, r0, v / c_local, h, s1["c_st[3]"], middle, scene))
     return rec
@@ -520,18 +483,18 @@ def longrun_case(dimension, n, steps, scheme, out, cache=None):
     param = f"{dimension}-D {kind}, {steps} steps"
     bad, why = _failed(case)
     if bad:
-        return record("long run", scheme, param, scene, case, "failed", why, {})
+        return record(LongRun, "long run", scheme, param, scene, case, "failed", why)
     s1 = case.snapshots[-1]
     c0 = float(np.sqrt(scene.gamma * (scene.gamma - 1.0) * scene.u[0]))
     v = np.sqrt(sum(s1[f"v{c}"] ** 2 for c in "xyz"[:dimension]))
     e = case.thermo["etotal"]
-    numbers = {"dE/E": analysis.energy_error(case.thermo), "drift (end)": float((e[-1] - e[0]) / e[0]),
-               "v_rms/c": float(np.sqrt(np.mean(v**2)) / c0), "v_max/c": float(v.max() / c0),
-               "rho scatter": float(np.std(s1["c_rho"]) / np.mean(s1["c_rho"])),
-               "t_end (sound crossings)": float(case.thermo["time"][-1] * c0)}
-    ok = numbers["dE/E"] < 1e-3 and numbers["v_rms/c"] < 0.05
-    return record("long run", scheme, param, scene, case, "accurate" if ok else "stable",
-                  "" if ok else "drift or spurious velocities", numbers)
+    numbers = dict(energy_error=analysis.energy_error(case.thermo), drift=float((e[-1] - e[0]) / e[0]),
+                   v_rms=float(np.sqrt(np.mean(v**2)) / c0), v_max=float(v.max() / c0),
+                   rho_scatter=float(np.std(s1["c_rho"]) / np.mean(s1["c_rho"])),
+                   crossings=float(case.thermo["time"][-1] * c0))
+    ok = numbers["energy_error"] < 1e-3 and numbers["v_rms"] < 0.05
+    return record(LongRun, "long run", scheme, param, scene, case, "accurate" if ok else "stable",
+                  "" if ok else "drift or spurious velocities", **numbers)
 
 
 def scale_case(exponent10, scheme, out, n=32, steps=50, cache=None):
@@ -546,13 +509,13 @@ def scale_case(exponent10, scheme, out, n=32, steps=50, cache=None):
     param = f"u x 1e{exponent10:+d} (2-D, {steps} steps)"
     bad, why = _failed(case)
     if bad:
-        return record("energy scale", scheme, param, scene, case, "failed", why, {})
+        return record(Scale, "energy scale", scheme, param, scene, case, "failed", why)
     s1 = case.snapshots[-1]
     c0 = float(np.sqrt(scene.gamma * (scene.gamma - 1.0) * scene.u[0]))
     v = np.sqrt(s1["vx"] ** 2 + s1["vy"] ** 2)
-    numbers = {"v_rms/c": float(np.sqrt(np.mean(v**2)) / c0), "dE/E": analysis.energy_error(case.thermo),
-               "dt c0": float(case.thermo["dt"][-1] * c0)}
-    return record("energy scale", scheme, param, scene, case, "accurate", "", numbers)
+    return record(Scale, "energy scale", scheme, param, scene, case, "accurate", "",
+                  v_rms=float(np.sqrt(np.mean(v**2)) / c0), energy_error=analysis.energy_error(case.thermo),
+                  dt=float(case.thermo["dt"][-1] * c0))
 
 
 def timestep_case(factor, scheme, out, n_left=64, t_end=0.1, cache=None):
@@ -570,16 +533,16 @@ def timestep_case(factor, scheme, out, n_left=64, t_end=0.1, cache=None):
         param = f"dt = {factor:g} x CFL, to t = {t_end:g}"
     bad, why = _failed(case)
     if bad:
-        return record("time step", scheme, param, scene, case, "failed", why, {"dt_CFL": dt_cfl})
+        return record(TimeStep, "time step", scheme, param, scene, case, "failed", why, dt_cfl=dt_cfl)
     s1 = case.snapshots[-1]
     t = float(case.thermo["time"][-1])
-    numbers = {"dt_CFL": dt_cfl, "dE/E": analysis.energy_error(case.thermo)}
+    numbers = dict(dt_cfl=dt_cfl, energy_error=analysis.energy_error(case.thermo))
     if factor >= 0.01:
         sol = analysis.sod_tube_exact(s1["x"], t, scene.meta)
-        numbers["L1(rho)"] = float(np.mean(np.abs(s1["c_rho"] - sol["rho"])))
-    ok = numbers["dE/E"] < 1e-3 and numbers.get("L1(rho)", 0.0) < 0.05
-    return record("time step", scheme, param, scene, case, "accurate" if ok else "stable",
-                  "" if ok else "energy error or wrong profile", numbers)
+        numbers["l1_rho"] = float(np.mean(np.abs(s1["c_rho"] - sol["rho"])))
+    ok = numbers["energy_error"] < 1e-3 and numbers.get("l1_rho", 0.0) < 0.05
+    return record(TimeStep, "time step", scheme, param, scene, case, "accurate" if ok else "stable",
+                  "" if ok else "energy error or wrong profile", **numbers)
 
 
 # ---------------------------------------------------------------------------
@@ -616,22 +579,18 @@ def run_all(size="quick", out="out/extremes", only=None, log=print, cache=None):
         log(f"  {rec.test:<10} {rec.scheme:<20} {rec.param:<40} N={rec.N:<7} "
             f"{rec.outcome:<9} {rec.wall:6.1f} s  {rec.why}")
 
-    if "sedov" in only:
+    # the strong shocks: 2-D and 3-D, every scheme of SHOCK_SCHEMES
+    for test, case, plot, caption in (("sedov", sedov_case, plots.sedov_blast, "Sedov-Taylor density profiles"),
+                                      ("noh", noh_case, plots.noh_implosion, "Noh implosion profiles")):
+        if test not in only:
+            continue
         entries = []
         for dim in (2, 3):
             for scheme, extra in SHOCK_SCHEMES:
-                add(sedov_case(dim, cfg["sedov"][dim], scheme, extra, out, figures=entries, cache=cache))
+                add(case(dim, cfg[test][dim], scheme, extra, out, figures=entries, cache=cache))
         if entries:
-            plots.sedov_blast(entries, os.path.join(out, "sedov.png"))
-            figs["Sedov-Taylor density profiles"] = "sedov.png"
-    if "noh" in only:
-        entries = []
-        for dim in (2, 3):
-            for scheme, extra in SHOCK_SCHEMES:
-                add(noh_case(dim, cfg["noh"][dim], scheme, extra, out, figures=entries, cache=cache))
-        if entries:
-            plots.noh_implosion(entries, os.path.join(out, "noh.png"))
-            figs["Noh implosion profiles"] = "noh.png"
+            plot(entries, os.path.join(out, f"{test}.png"))
+            figs[caption] = f"{test}.png"
     if "contact" in only:
         entries = []
         for ratio in (10, 100, 1000):
@@ -700,45 +659,6 @@ def run_all(size="quick", out="out/extremes", only=None, log=print, cache=None):
 # The table of doc/stability.md
 # ---------------------------------------------------------------------------
 
-def _outcome_cell(rec):
-    if rec.outcome == "failed":
-        cell = f"**failed**: {rec.why}"
-    elif rec.outcome == "stable":
-        cell = f"stable, inaccurate: {rec.why}"
-    else:
-        cell = "**accurate**" + (f" ({rec.why})" if rec.why else "")
-    for w in rec.warnings[:2]:
-        cell += f"; WARNING: {w}"
-    return cell
-
-
-def summary(records):
-    """One row per test and parameter, one column per scheme: the outcome."""
-    schemes = list(dict.fromkeys(r.scheme for r in records))
-    rows, cells = [], {}
-    for r in records:
-        key = (r.test, r.param)
-        if key not in cells:
-            rows.append(key)
-            cells[key] = {}
-        word = {"accurate": "accurate", "stable": "stable, inaccurate", "failed": "**failed**"}[r.outcome]
-        cells[key][r.scheme] = word
-    out = ["| test | parameter | " + " | ".join(schemes) + " |", "|---|---|" + "---|" * len(schemes)]
-    for key in rows:
-        out.append(f"| {key[0]} | {key[1]} | " + " | ".join(cells[key].get(s, "") for s in schemes) + " |")
-    return "\n".join(out)
-
-
-def table(records):
-    rows = ["| test | scheme | parameter | N | outcome | measured | steps | wall (s) |",
-            "|---|---|---|---:|---|---|---:|---:|"]
-    for r in records:
-        numbers = "; ".join(f"{k} {_fmt(v)}" for k, v in r.numbers.items())
-        rows.append(f"| {r.test} | {r.scheme} | {r.param} | {r.N} | {_outcome_cell(r)} | "
-                    f"{numbers} | {r.steps} | {r.wall:.1f} |".replace(" | 0.0 |", " | - |"))
-    return "\n".join(rows)
-
-
 REMEDIES = [
     (r"need a smoothing length above the limit",
      "a particle needs h above the cap of fix disph/h (free surface at the start, expansion into "
@@ -786,17 +706,16 @@ def clamp_summary(records):
     ok = [r for r in runs if r.outcome == "accurate"]
     if not ok:
         return "the runs to t = 1 did not stay accurate (see the table)."
-    def value(r, key):
-        return float(r.numbers[key])
 
-    def span(key):
-        return f"{_fmt(min(value(r, key) for r in ok))}-{_fmt(max(value(r, key) for r in ok))}"
+    def span(field):
+        values = [getattr(r, field) for r in ok]
+        return f"{fmt(min(values))}-{fmt(max(values))}"
 
-    held = [value(r, "clamped (end)") / r.N for r in ok]
+    held = [r.clamped_end / r.N for r in ok]
     return (f"{len(ok)} of {len(runs)} runs to t = 1 (2-D and 3-D, both schemes) stay accurate, with an "
-            f"energy error of {span('dE/E')}, r_out/bound {span('r_out/bound')}, h up to "
-            f"{span('h_max/h0')} h0, and {min(held):.0%}-{max(held):.0%} of the particles (the outermost) "
-            f"held at hmax at the end while the median particle keeps {span('median neighbors')} "
+            f"energy error of {span('energy_error')}, r_out/bound {span('front')}, h up to "
+            f"{span('h_max')} h0, and {min(held):.0%}-{max(held):.0%} of the particles (the outermost) "
+            f"held at hmax at the end while the median particle keeps {span('neighbors')} "
             "neighbors.")
 
 
@@ -825,7 +744,7 @@ def write_doc(records, figs, path, size, out):
     rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
     figures = [f"Written to `{out}/` (not in the repository):", ""]
     figures += [f"- {name}: `{rel}/{file}`" for name, file in figs.items()] if figs else ["- none"]
-    blocks = {"sizes": sizes(size), "envelope": summary(records), "table": table(records),
+    blocks = {"sizes": sizes(size), "envelope": envelope_summary(records), "table": envelope_table(records),
               "findings": findings(records), "clamp": clamp_summary(records), "figures": "\n".join(figures)}
     for name, body in blocks.items():
         docs.fill_block(path, BLOCK_BEGIN.format(name), BLOCK_END.format(name), body)
@@ -838,17 +757,22 @@ def records_path(doc):
 
 
 def save_records(path, size, records, figs):
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump({"size": size, "records": [dataclasses.asdict(r) for r in records], "figures": figs}, fh,
-                  indent=1, default=float)
+    """``records`` (:mod:`sphdi.records`), their size and figures, as JSON."""
+    save_file(path, records, size=size, figures=figs)
 
 
 def load_records(path):
     """(size, records, figures) of a file written by :func:`save_records`."""
-    with open(path) as fh:
-        saved = json.load(fh)
-    return saved["size"], [Record(**r) for r in saved["records"]], saved["figures"]
+    records, saved = load_file(path)
+    return saved["size"], records, saved["figures"]
+
+
+def merge(old, new):
+    """The records ``old`` with those of every test of ``new`` replaced by ``new``'s,
+    the tests in the order they had."""
+    redone = {r.test for r in new}
+    order = {name: k for k, name in enumerate(dict.fromkeys(r.test for r in old + new))}
+    return sorted([r for r in old if r.test not in redone] + new, key=lambda r: order[r.test])
 
 
 def main(argv=None):
@@ -883,10 +807,7 @@ def main(argv=None):
         if not os.path.exists(saved):
             parser.error(f"--merge: no records to merge into ({saved} does not exist)")
         _, old, old_figs = load_records(saved)
-        redone = {r.test for r in records}
-        order = {name: k for k, name in enumerate(dict.fromkeys(r.test for r in old + records))}
-        records = sorted([r for r in old if r.test not in redone] + records, key=lambda r: order[r.test])
-        figs = {**old_figs, **figs}
+        records, figs = merge(old, records), {**old_figs, **figs}
     save_records(os.path.join(args.out, "records.json"), size, records, figs)
     if args.doc:
         write_doc(records, figs, args.doc, size, args.out)

@@ -54,11 +54,9 @@ def sedov(n, out, option_set):
     rows = []
     for scheme, extra in OPTIONS[option_set]["sedov"]:
         rec = extremes.sedov_case(3, n, scheme, extra, out)
-        num = rec["numbers"]
-        rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
-                     _g(num.get("R_sim/R-1")), _g(num.get("L1(rho)")), _g(num.get("max internal rho/rho2")),
-                     _g(num.get("dE/E")), str(rec["steps"]), f"{rec['wall']:.0f}",
-                     rec["why"][:90] if rec["outcome"] == "failed" else ""])
+        rows.append([_label(scheme, extra), "no" if rec.outcome == "failed" else "yes",
+                     _g(rec.radius_error), _g(rec.l1_rho), _g(rec.internal_rho_max), _g(rec.energy_error),
+                     str(rec.steps), f"{rec.wall:.0f}", rec.why[:90] if rec.outcome == "failed" else ""])
     head = ["option", "survives", "R/R_exact - 1", "L1(rho)", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
     return head, rows
 
@@ -72,10 +70,8 @@ def contact(n, out, option_set):
     for ratio, fraction in ratios:
         for scheme, extra in OPTIONS[option_set]["contact"]:
             rec = extremes.contact_case(n // fraction, ratio, "spacing", scheme, out, t_end=t_end, pair_extra=extra)
-            num = rec["numbers"]
-            rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")),
-                         _g(num.get(f"blip t={t_end:g}")), _g(num.get("corner retention")),
-                         _g(num.get("v_rms/c_out")), f"{rec['wall']:.0f}"])
+            rows.append([f"{ratio}:1", _label(scheme, extra), _g(rec.blip0), _g(rec.blip_end),
+                         _g(rec.corner_retention), _g(rec.v_rms), f"{rec.wall:.0f}"])
     head = ["ratio", "option", "blip t=0", f"blip t={t_end:g}", "corner retention", "v_rms/c_out", "wall [s]"]
     return head, rows
 
@@ -100,8 +96,8 @@ def sod(n, out, option_set):
                             keep_snapshots=False)[0]
 
     def row(rec):
-        return [_g(rec.get(k)) for k in ("l1_rho", "l1_p", "l1_vx", "blip", "energy_error")] + \
-            [f"{rec.get('wall', 0):.0f}"]
+        return [_g(rec.l1_rho), _g(rec.l1_p), _g(rec.l1_vx), _g(rec.blip), _g(rec.energy_error),
+                f"{rec.wall or 0:.0f}"]
 
     head = ["option", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "energy error", "wall [s]"]
     return head, _validation_rows("sod", option_set, out, run, row)
@@ -116,10 +112,9 @@ def kh(n, out, option_set):
                            options=options, log=lambda *a: None)[0]
 
     def row(rec):
-        rate = rec.get("growth_rate_measured")
-        return [_g(rec.get("M0")), _g(rec.get("growth_1tau")), _g(rec.get("growth_2tau")),
-                _g(rate / rec["growth_rate_linear"] if rate else None), _g(rec.get("energy_error")),
-                f"{rec.get('wall', 0):.0f}"]
+        rate = rec.growth_rate_measured
+        return [_g(rec.M0), _g(rec.growth_1tau), _g(rec.growth_2tau),
+                _g(rate / rec.growth_rate_linear if rate else None), _g(rec.energy_error), f"{rec.wall or 0:.0f}"]
 
     head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
             "wall [s]"]

@@ -6,8 +6,8 @@ mode amplitude against time; and the figures of the stability envelope
 
 :func:`sod_profiles` and :func:`density_maps` take a user's own snapshots (any
 form :func:`sphdi.analysis.snapshot` reads: a run's snapshot, a dump, arrays)
-or the records of :mod:`sphdi.validate` (with the in-memory ``_scene`` /
-``_snapshot`` / ``_maps`` entries); the others take records.  Each writes one
+or the records of :mod:`sphdi.validate` (with the in-memory ``scene`` /
+``snapshot`` / ``maps`` fields); the others take records.  Each writes one
 PNG; those two also return the data they drew.
 """
 import matplotlib
@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from . import analysis  # noqa: E402
 from .exact import noh, sedov  # noqa: E402
+from .records import Validation  # noqa: E402
 
 COLORS = {"disph": "tab:blue", "ssph": "tab:red", "sph/idealgas": "tab:green"}
 LABELS = {"disph": "DISPH (pair disph disph)", "ssph": "SSPH (pair disph ssph)",
@@ -41,8 +42,7 @@ def _binned(x, y, edges):
 
 
 def _is_record_list(runs):
-    return isinstance(runs, (list, tuple)) and bool(runs) and all(isinstance(r, dict) and "test" in r
-                                                                  for r in runs)
+    return isinstance(runs, (list, tuple)) and bool(runs) and all(isinstance(r, Validation) for r in runs)
 
 
 def _labelled(runs):
@@ -70,9 +70,9 @@ def sod_profiles(runs, path, title=None, scene=None, t=None):
     the metrics of :func:`sphdi.analysis.sod_metrics`, and "binned": {"x": bin
     centres, "rho", "P", "vx": binned means}}."""
     if _is_record_list(runs):
-        columns = [dict(label=LABELS.get(r["scheme"], r["scheme"]), scheme=r["scheme"], scene=r["_scene"],
-                        snap=r["_snapshot"], t=r["t"], metrics=r, wall=r.get("wall"))
-                   for r in runs if "_snapshot" in r]
+        columns = [dict(label=LABELS.get(r.scheme, r.scheme), scheme=r.scheme, scene=r.scene, snap=r.snapshot, t=r.t,
+                        metrics=vars(r), wall=r.wall)
+                   for r in runs if r.snapshot is not None]
     else:
         if scene is None:
             raise ValueError("sod_profiles of a user's snapshot needs scene= (the Sod scene: its exact solution)")
@@ -129,14 +129,14 @@ def sod_convergence(records, orders, path):
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8))
     for ax, key, name in zip(axes, ("l1_rho", "l1_p", "l1_vx"), ("L1(rho)", "L1(P)", "L1(vx)")):
         for scheme in COLORS:
-            rs = sorted((r for r in records if r["test"] == "sod" and r["scheme"] == scheme and "l1_rho" in r),
-                        key=lambda r: r["n"])
+            rs = sorted((r for r in records if r.test == "sod" and r.scheme == scheme and r.measured),
+                        key=lambda r: r.n)
             if not rs:
                 continue
-            n = [r["n"] for r in rs]
-            order = orders.get((rs[0]["variant"], scheme), {}).get(key)
+            n = [r.n for r in rs]
+            order = orders.get((rs[0].variant, scheme), {}).get(key)
             label = scheme + (f" (order {order:.2f})" if order is not None else "")
-            ax.loglog(n, [r[key] for r in rs], "o-", color=COLORS[scheme], label=label)
+            ax.loglog(n, [getattr(r, key) for r in rs], "o-", color=COLORS[scheme], label=label)
         ax.set_xlabel("n_left (particles per unit length, dense side)")
         ax.set_title(name)
         ax.legend(fontsize=8)
@@ -177,14 +177,14 @@ def density_maps(runs, path, title, vmin=None, vmax=None, time_label=None, scene
     dict {label: snapshot, list of snapshots or {time: snapshot}} (one row
     each) in any form :func:`sphdi.analysis.snapshot` reads; ``scene`` (if
     given) supplies the box, dimension and particle masses; or the records of
-    :mod:`sphdi.validate` with their ``_maps`` {time: snapshot}.  3-D runs
+    :mod:`sphdi.validate` with their ``maps`` {time: snapshot}.  3-D runs
     show a slab around the mid-plane z.  The marker area is the particle's
     area (m/rho)^(2/D) (uniform when the mass is unknown).
 
     Returns {"path": the PNG, "panels": [{"label", "t", "x", "y", "rho"}, ...]}
     (row by row, the particles drawn)."""
     if _is_record_list(runs):
-        rows = [(r["scheme"], r["_scene"], r["_maps"]) for r in runs if "_maps" in r]
+        rows = [(r.scheme, r.scene, r.maps) for r in runs if r.maps is not None]
     else:
         labelled = runs if isinstance(runs, dict) and "x" not in runs else {"snapshot": runs}
         rows = [(label, scene, _maps(item, scene)) for label, item in labelled.items()]
@@ -228,13 +228,12 @@ def kh_amplitude(records, path, title):
     M(0) exp(2 pi t / tau_KH) of a vortex sheet."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     styles = ["-", "--", ":", "-."]
-    recs = [r for r in records if "M" in r]
-    ns = sorted({r["n"] for r in recs})
+    recs = [r for r in records if r.measured]
+    ns = sorted({r.n for r in recs})
     for r in recs:
-        tau = r["tau_kh"]
-        t = np.asarray(r["t"]) / tau
-        ax.semilogy(t, np.asarray(r["M"]) / r["M0"], styles[ns.index(r["n"]) % 4], color=COLORS[r["scheme"]],
-                    label=f"{r['scheme']} {r['variant']} n={r['n']} (N={r['N']})")
+        t = np.asarray(r.t) / r.tau_kh
+        ax.semilogy(t, np.asarray(r.M) / r.M0, styles[ns.index(r.n) % 4], color=COLORS[r.scheme],
+                    label=f"{r.scheme} {r.variant} n={r.n} (N={r.N})")
     tl = np.linspace(0, 1.0, 50)
     ax.semilogy(tl, np.exp(2 * np.pi * tl), "k-", lw=0.6, label="linear theory exp(2 pi t/tau)")
     ax.set_ylim(0.05, 50)
@@ -250,11 +249,11 @@ def mcnally_amplitude(records, t_ref, M_ref, path):
     """M(t) against t with the reference of McNally et al. (2012)."""
     fig, ax = plt.subplots(figsize=(7, 4.5))
     styles = ["-", "--", ":", "-."]
-    recs = [r for r in records if "M" in r]
-    ns = sorted({r["n"] for r in recs})
+    recs = [r for r in records if r.measured]
+    ns = sorted({r.n for r in recs})
     for r in recs:
-        ax.semilogy(r["t"], r["M"], styles[ns.index(r["n"]) % 4], color=COLORS[r["scheme"]],
-                    label=f"{r['scheme']} n={r['n']} (N={r['N']}): dev {100 * r['deviation']:.0f}%")
+        ax.semilogy(r.t, r.M, styles[ns.index(r.n) % 4], color=COLORS[r.scheme],
+                    label=f"{r.scheme} n={r.n} (N={r.N}): dev {100 * r.deviation:.0f}%")
     ax.semilogy(t_ref, M_ref, "ko", ms=3, label="McNally et al. 2012 reference")
     ax.axvspan(0.5, 1.5, color="0.9", zorder=-1)
     ax.set_xlabel("t")

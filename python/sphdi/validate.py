@@ -23,12 +23,13 @@ and measures what those tests judge a scheme by:
   a 3-D cube: inside fraction, corner retention, intruders, v_rms, L1(P - 2.5) at
   t = 1, 2, 4.
 
-Every case returns a list of records (plain dicts, also written as JSON), the
-figures are drawn by :mod:`sphdi.plots` and the tables by :func:`markdown_tables`.
+Every case returns a list of records (:mod:`sphdi.records`: what was run and
+what the metrics of :mod:`sphdi.analysis` measured; written as JSON), the
+figures are drawn by :mod:`sphdi.plots` and the tables by :mod:`sphdi.tables`;
+the claims for DISPH are the list :data:`CLAIMS` evaluated on the records.
 ``python -m sphdi validate ...`` and ``python -m sphdi demo`` are the command lines.
 """
 import dataclasses
-import json
 import os
 import shutil
 import time
@@ -36,9 +37,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analysis, docs, run, scenes, sph
+from . import analysis, docs, run, scenes, sph, tables
+from .records import KH, SCHEMES, McNally, Sod, Square, SquareState
+from .records import load as load_file
+from .records import save as save_file
 
-SCHEMES = ("disph", "ssph", "sph/idealgas")
 NOT_APPLICABLE = ("n/a: pair sph/idealgas is hard-wired to gamma = 1.4 and cannot represent "
                   "gamma = 5/3")
 
@@ -131,16 +134,14 @@ def _run(scene, scheme, times, workdir, nprocs, options, log=print, cache=None):
     return res
 
 
-def _not_applicable_record(test, variant, scene, scheme, n):
+def _not_applicable_record(cls, variant, scene, scheme, n):
     """sph/idealgas in a gamma = 5/3 test: a row that says why it did not run."""
-    return dict(_base_record(test, variant, scene, scheme, n), not_applicable=NOT_APPLICABLE)
+    return cls(**_run_fields(cls, variant, scene, scheme, n), not_applicable=NOT_APPLICABLE)
 
 
-def _failed_record(test, variant, scene, scheme, n, options, error):
-    rec = _base_record(test, variant, scene, scheme, n)
-    rec["options"] = describe_options(scheme, options, scene.dimension)
-    rec["failed"] = str(error)
-    return rec
+def _failed_record(cls, variant, scene, scheme, n, options, error):
+    return cls(**_run_fields(cls, variant, scene, scheme, n),
+               options=describe_options(scheme, options, scene.dimension), failed=str(error))
 
 
 def _prune_dumps(res, keep):
@@ -152,15 +153,17 @@ def _prune_dumps(res, keep):
             os.remove(os.path.join(res.workdir, name))
 
 
-def _base_record(test, variant, scene, scheme, n, res=None, options=None):
-    rec = dict(test=test, variant=variant, scheme=scheme, n=n, N=int(scene.n), dimension=scene.dimension,
-               gamma=float(scene.gamma), lattice=scene.meta.get("lattice_kind"))
+def _run_fields(cls, variant, scene, scheme, n, res=None, options=None):
+    """The fields of a :class:`sphdi.records.Validation` that say what was run
+    (and, with the run's result ``res``, its steps, wall time and energy error)."""
+    fields = dict(test=cls.KIND, variant=variant, scheme=scheme, n=n, N=int(scene.n), dimension=scene.dimension,
+                  gamma=float(scene.gamma), lattice=scene.meta.get("lattice_kind"))
     if options is not None and res is not None:
-        rec["options"] = describe_options(scheme, options, scene.dimension)
+        fields["options"] = describe_options(scheme, options, scene.dimension)
     if res is not None:
-        rec.update(wall=float(res.wall), steps=int(res.steps), energy_error=_energy_error(res),
-                   workdir=str(res.workdir))
-    return rec
+        fields.update(wall=float(res.wall), steps=int(res.steps), energy_error=_energy_error(res),
+                      workdir=str(res.workdir))
+    return fields
 
 
 # ---------------------------------------------------------------------------
@@ -193,17 +196,17 @@ def sod(ns=SOD_N, schemes=SCHEMES, out="out/validation", nprocs=1, t=0.2, dimens
                     opts = dataclasses.replace(opts, cfl=opts.cfl / 2)
                     res = _run(scene, scheme, [t], workdir, nprocs, opts, log, cache)
             except RunFailed as err:
-                records.append(_failed_record("sod", f"{dimension}d", scene, scheme, n, opts, err))
+                records.append(_failed_record(Sod, f"{dimension}d", scene, scheme, n, opts, err))
                 continue
-            rec = _base_record("sod", f"{dimension}d", scene, scheme, n, res, opts)
+            fields = _run_fields(Sod, f"{dimension}d", scene, scheme, n, res, opts)
             if note:
-                rec["options"] += f", cfl {opts.cfl:g} (dt halved: cfl {2 * opts.cfl:g} went unstable)"
-                rec["note"] = note
+                fields["options"] += f", cfl {opts.cfl:g} (dt halved: cfl {2 * opts.cfl:g} went unstable)"
             # the snapshot's own time: a fixed-step sph/idealgas run dumps the first step past t
             t_snap = res.snapshots[-1]["time"]
-            rec.update(t=t_snap, **analysis.sod_metrics(scene, res.snapshots[-1], t_snap, opts.nngb))
+            rec = Sod(**fields, note=note, t=t_snap,
+                      **analysis.sod_metrics(scene, res.snapshots[-1], t_snap, opts.nngb))
             if keep_snapshots:
-                rec["_scene"], rec["_snapshot"] = scene, res.snapshots[-1]
+                rec.scene, rec.snapshot = scene, res.snapshots[-1]
             records.append(rec)
     return records
 
@@ -225,47 +228,9 @@ def sod_starts(ns=SOD_STARTS_N, schemes=("disph", "ssph"), out="out/starts", npr
         log(f"{start}:")
         for rec in sod(ns, schemes, os.path.join(out, start.replace(" ", "_")), nprocs, lattice_kind=kind,
                        jitter=jitter, log=log, keep_snapshots=False):
-            rec["start"] = start
+            rec.start = start
             records.append(rec)
     return records
-
-
-def sod_starts_table(records):
-    """Markdown table of :func:`sod_starts`: the dense star state's density
-    (median over the middle half of its plateau), the pressure step across the
-    contact (median P of the right star state minus that of the left one, over
-    P*) and the contact blip."""
-    rows = ["| n_left | start | scheme | N | star density (exact) | star density error | P step at the contact | "
-            "contact blip | L1(rho) | wall [s] |",
-            "| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for r in sorted(records, key=lambda r: r["n"]):
-        row = _unavailable_row(r, [r["n"], r["start"], r["scheme"], r["N"]], 6)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r['n']} | {r['start']} | {r['scheme']} | {r['N']} | "
-                    f"{r['star_density']:.3f} ({r['rho_star']:.3f}) | "
-                    f"{r['star_density'] / r['rho_star'] - 1:+.1%} | {r['contact_step']:+.1%} | {r['blip']:.3f} | "
-                    f"{r['l1_rho']:.4f} | {r['wall']:.1f} |")
-    rows += ["", "Wall times: one MPI rank on a 2-core machine shared with other jobs (indicative only)."]
-    return "\n".join(rows)
-
-
-def convergence_orders(records, keys=("l1_rho", "l1_p", "l1_vx")):
-    """Observed order (least squares, :func:`sphdi.analysis.observed_order`) per
-    scheme and variant for each L1 key: {(variant, scheme): {key: order}}."""
-    out = {}
-    groups = {}
-    for r in records:
-        if r["test"] == "sod" and "l1_rho" in r and "failed" not in r:
-            groups.setdefault((r["variant"], r["scheme"]), []).append(r)
-    for k, rs in groups.items():
-        rs = sorted(rs, key=lambda r: r["n"])
-        if len(rs) < 2:
-            continue
-        out[k] = {key: analysis.observed_order([r["n"] for r in rs], [r[key] for r in rs]) for key in keys}
-        out[k]["ns"] = [r["n"] for r in rs]
-    return out
 
 
 # ---------------------------------------------------------------------------
@@ -305,29 +270,28 @@ def kh(variants=None, schemes=("disph", "ssph"), out="out/validation", nprocs=1,
             log(f"  kh 4:1 {variant} n={n}: {scene.n} particles, tau_KH={tau:.4g}, t_end={times[-1]:.4g}")
             for scheme in schemes:
                 if scheme == "sph/idealgas":
-                    records.append(_not_applicable_record("kh", variant, scene, scheme, n))
+                    records.append(_not_applicable_record(KH, variant, scene, scheme, n))
                     continue
                 opts = _options(scheme, options, "kh", scene.dimension)
                 try:
                     res = _run(scene, scheme, times, os.path.join(out, "runs", f"kh_{variant}_n{n}_{_slug(scheme)}"),
                                nprocs, opts, log, cache)
                 except RunFailed as err:
-                    records.append(_failed_record("kh", variant, scene, scheme, n, opts, err))
+                    records.append(_failed_record(KH, variant, scene, scheme, n, opts, err))
                     continue
                 M = analysis.kh_amplitudes(scene, res.snapshots)
                 tt = np.array([0.0] + times)
-                rec = _base_record("kh", variant, scene, scheme, n, res, opts)
-                sigma_lin = 2.0 * np.pi / tau
-                rec.update(tau_kh=tau, t=tt.tolist(), M=M.tolist(), M0=float(M[0]),
-                           growth_rate_linear=sigma_lin,
-                           growth_rate_measured=analysis.growth_rate(tt, M, 0.25 * tau))
+                at_tau = {}
                 for k in (1, 2, 3):
                     if k * tau <= tt[-1] + 1e-9:
-                        rec[f"M_{k}tau"] = float(np.interp(k * tau, tt, M))
-                        rec[f"growth_{k}tau"] = rec[f"M_{k}tau"] / rec["M0"]
+                        at_tau[f"M_{k}tau"] = float(np.interp(k * tau, tt, M))
+                        at_tau[f"growth_{k}tau"] = at_tau[f"M_{k}tau"] / float(M[0])
+                rec = KH(**_run_fields(KH, variant, scene, scheme, n, res, opts), tau_kh=tau, t=tt.tolist(),
+                         M=M.tolist(), M0=float(M[0]), growth_rate_linear=2.0 * np.pi / tau,
+                         growth_rate_measured=analysis.growth_rate(tt, M, 0.25 * tau), **at_tau)
                 keep = {int(np.argmin(np.abs(tt - k * tau))): k for k in range(0, 4) if k * tau <= tt[-1] + 1e-9}
-                rec["_scene"] = scene
-                rec["_maps"] = {k: res.snapshots[i] for i, k in keep.items()}
+                rec.scene = scene
+                rec.maps = {k: res.snapshots[i] for i, k in keep.items()}
                 _prune_dumps(res, keep)
                 records.append(rec)
     return records
@@ -349,25 +313,24 @@ def mcnally(ns=MCNALLY_N, schemes=("disph", "ssph"), out="out/validation", nproc
             if largest_schemes is not None and n == max(ns) and len(ns) > 1 and scheme not in largest_schemes:
                 continue
             if scheme == "sph/idealgas":
-                records.append(_not_applicable_record("mcnally", "2d", scene, scheme, n))
+                records.append(_not_applicable_record(McNally, "2d", scene, scheme, n))
                 continue
             opts = _options(scheme, options, "mcnally", 2)
             try:
                 res = _run(scene, scheme, times, os.path.join(out, "runs", f"mcnally_n{n}_{_slug(scheme)}"),
                            nprocs, opts, log, cache)
             except RunFailed as err:
-                records.append(_failed_record("mcnally", "2d", scene, scheme, n, opts, err))
+                records.append(_failed_record(McNally, "2d", scene, scheme, n, opts, err))
                 continue
             M = analysis.kh_amplitudes(scene, res.snapshots)
             tt = np.array([0.0] + times)
-            rec = _base_record("mcnally", "2d", scene, scheme, n, res, opts)
-            rec.update(t=tt.tolist(), M=M.tolist(), M0=float(M[0]),
-                       deviation=analysis.mcnally_deviation(tt, M, t_ref, M_ref, 0.5, 1.5),
-                       deviation_t1=float(abs(np.interp(1.0, tt, M) / np.interp(1.0, t_ref, M_ref) - 1.0)),
-                       M_1_5=float(np.interp(1.5, tt, M)), M_ref_1_5=float(np.interp(1.5, t_ref, M_ref)))
+            rec = McNally(**_run_fields(McNally, "2d", scene, scheme, n, res, opts), t=tt.tolist(), M=M.tolist(),
+                          M0=float(M[0]), deviation=analysis.mcnally_deviation(tt, M, t_ref, M_ref, 0.5, 1.5),
+                          deviation_t1=float(abs(np.interp(1.0, tt, M) / np.interp(1.0, t_ref, M_ref) - 1.0)),
+                          M_1_5=float(np.interp(1.5, tt, M)), M_ref_1_5=float(np.interp(1.5, t_ref, M_ref)))
             keep = {int(np.argmin(np.abs(tt - t))): t for t in (0.0, 0.5, 1.0, 1.5) if t <= tt[-1] + 1e-9}
-            rec["_scene"] = scene
-            rec["_maps"] = {t: res.snapshots[i] for i, t in keep.items()}
+            rec.scene = scene
+            rec.maps = {t: res.snapshots[i] for i, t in keep.items()}
             _prune_dumps(res, keep)
             records.append(rec)
     return records
@@ -391,7 +354,7 @@ def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nproc
             log(f"  square {variant} n={n}: {scene.n} particles")
             for scheme in schemes:
                 if scheme == "sph/idealgas":
-                    records.append(_not_applicable_record("square", variant, scene, scheme, n))
+                    records.append(_not_applicable_record(Square, variant, scene, scheme, n))
                     continue
                 opts = _options(scheme, options, "square", dim)
                 try:
@@ -399,154 +362,26 @@ def square(variants=None, schemes=("disph", "ssph"), out="out/validation", nproc
                                os.path.join(out, "runs", f"square_{variant}_n{n}_{_slug(scheme)}"), nprocs, opts, log,
                                cache)
                 except RunFailed as err:
-                    records.append(_failed_record("square", variant, scene, scheme, n, opts, err))
+                    records.append(_failed_record(Square, variant, scene, scheme, n, opts, err))
                     continue
-                rec = _base_record("square", variant, scene, scheme, n, res, opts)
-                rec["times"] = list(times)
-                rec["_scene"] = scene
-                rec["_maps"] = dict(zip([0.0] + list(times), res.snapshots))
-                for t, snap in zip(times, res.snapshots[1:]):
-                    m = analysis.square_metrics_nd(scene, res.snapshots[0], snap, corner)
-                    for k, v in m.items():
-                        rec[f"{k}@{t:g}"] = v
+                states = [SquareState(**analysis.square_metrics_nd(scene, res.snapshots[0], snap, corner))
+                          for snap in res.snapshots[1:]]
+                rec = Square(**_run_fields(Square, variant, scene, scheme, n, res, opts), times=list(times),
+                             states=states)
+                rec.scene = scene
+                rec.maps = dict(zip([0.0] + list(times), res.snapshots))
                 records.append(rec)
     return records
 
 
-# ---------------------------------------------------------------------------
-# Tables
-# ---------------------------------------------------------------------------
-
-
-def _f(value, fmt="{:.4f}"):
-    if value is None or (isinstance(value, float) and not np.isfinite(value)):
-        return "-"
-    return fmt.format(value)
-
-
-def _unavailable_row(r, lead, blanks):
-    """The table row of a run that is not applicable or failed: the ``lead``
-    cells, the reason and ``blanks`` empty cells; None for a run with results."""
-    text = r.get("not_applicable") or r.get("failed")
-    if text is None:
-        return None
-    return "| " + " | ".join([str(c) for c in lead] + [text] + [""] * blanks) + " |"
-
-
-def _head(text_columns, number_columns):
-    """The header and alignment rows of a markdown table: text columns left,
-    number columns right."""
-    return ["| " + " | ".join(text_columns + number_columns) + " |",
-            "| " + " | ".join(["---"] * len(text_columns) + ["---:"] * len(number_columns)) + " |"]
-
-
-RUN_COLUMNS = ["steps", "wall [s]", "energy error"]
-
-
-def sod_table(records):
-    rows = _head(["scheme"], ["n_left", "N", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "P plateau (exact)"]
-                 + RUN_COLUMNS)
-    for r in sorted((r for r in records if r["test"] == "sod"),
-                    key=lambda r: (r["variant"], r["n"], SCHEMES.index(r["scheme"]))):
-        row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 7)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {_f(r['l1_rho'])} | {_f(r['l1_p'])} | {_f(r['l1_vx'])} | "
-                    f"{_f(r['blip'], '{:.3f}')} | {_f(r['rarefaction_plateau'], '{:.3f}')} "
-                    f"({_f(r['p_star'], '{:.3f}')}) | "
-                    f"{r['steps']} | {_f(r['wall'], '{:.1f}')} | {_f(r['energy_error'], '{:.1e}')} |")
-    orders = convergence_orders(records)
-    if orders:
-        rows += ["", "Observed convergence order (least-squares slope of log L1 against log n_left):", ""]
-        rows += _head(["scheme", "n_left"], ["order L1(rho)", "order L1(P)", "order L1(vx)"])
-        for (_, scheme), o in sorted(orders.items(), key=lambda kv: SCHEMES.index(kv[0][1])):
-            rows.append(f"| {scheme} | {', '.join(map(str, o['ns']))} | {o['l1_rho']:.2f} | {o['l1_p']:.2f} | "
-                        f"{o['l1_vx']:.2f} |")
-    return "\n".join(rows)
-
-
-def kh_table(records):
-    rows = _head(["setup", "scheme"], ["n", "N", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "M(3 tau)/M(0)",
-                                       "growth rate / linear"] + RUN_COLUMNS)
-    for r in (r for r in records if r["test"] == "kh"):
-        row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], 7)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r['variant']} | {r['scheme']} | {r['n']} | {r['N']} | {_f(r['M0'])} | "
-                    f"{_f(r.get('growth_1tau'), '{:.2f}')} | {_f(r.get('growth_2tau'), '{:.2f}')} | "
-                    f"{_f(r.get('growth_3tau'), '{:.2f}')} | "
-                    f"{_f(r['growth_rate_measured'] / r['growth_rate_linear'], '{:.2f}')} | {r['steps']} | "
-                    f"{_f(r['wall'], '{:.1f}')} | {_f(r['energy_error'], '{:.1e}')} |")
-    return "\n".join(rows)
-
-
-def mcnally_table(records):
-    rows = _head(["scheme"], ["n", "N", "max dev. 0.5<=t<=1.5", "dev. at t=1", "M(1.5) (ref 0.148)"] + RUN_COLUMNS)
-    for r in (r for r in records if r["test"] == "mcnally"):
-        row = _unavailable_row(r, [r["scheme"], r["n"], r["N"]], 5)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r['scheme']} | {r['n']} | {r['N']} | {_f(100 * r['deviation'], '{:.0f}%')} | "
-                    f"{_f(100 * r['deviation_t1'], '{:.0f}%')} | {_f(r['M_1_5'], '{:.4f}')} | {r['steps']} | "
-                    f"{_f(r['wall'], '{:.1f}')} | {_f(r['energy_error'], '{:.1e}')} |")
-    return "\n".join(rows)
-
-
-def square_table(records):
-    recs = [r for r in records if r["test"] == "square"]
-    times = next((r["times"] for r in recs if "times" in r), [1.0, 2.0, 4.0])
-    head = "| " + " | ".join(["setup", "scheme", "n", "N"] + [
-        f"t={t:g}: inside / corners / intruders / v_rms / L1(P-2.5)" for t in times] + RUN_COLUMNS) + " |"
-    rows = [head, "| --- | --- | ---: | ---: | " + " | ".join("---" for _ in times) + " | ---: | ---: | ---: |"]
-    for r in recs:
-        row = _unavailable_row(r, [r["variant"], r["scheme"], r["n"], r["N"]], len(times) + 2)
-        if row:
-            rows.append(row)
-            continue
-        cells = [f"{r[f'inside_fraction@{t:g}']:.3f} / {r[f'corner_retention@{t:g}']:.2f} / "
-                 f"{r[f'outer_intruders@{t:g}']} / {r[f'v_rms@{t:g}']:.4f} / {r[f'p_l1@{t:g}']:.4f}" for t in times]
-        rows.append(f"| {r['variant']} | {r['scheme']} | {r['n']} | {r['N']} | " + " | ".join(cells)
-                    + f" | {r['steps']} | {_f(r['wall'], '{:.1f}')} | {_f(r['energy_error'], '{:.1e}')} |")
-    return "\n".join(rows)
-
-
-def _options_note(records, test):
-    """One line per distinct (scheme, variant) parameter set of a test."""
-    seen = {}
-    for r in records:
-        if r["test"] == test and "options" in r:
-            seen.setdefault((r["scheme"], r["options"]), []).append(r["variant"])
-    lines = [f"- {scheme} ({', '.join(sorted(set(v)))}): {opts}" for (scheme, opts), v in seen.items()]
-    lattices = sorted({str(r.get("lattice")) for r in records if r["test"] == test})
-    return "\n".join(["Parameters:"] + lines + [f"- initial particles: {', '.join(lattices)}"])
-
-
-def markdown_tables(records):
-    """All tables of the records, as markdown sections."""
-    parts = []
-    sections = (("sod", "Sod shock tube (gamma = 1.4, t = 0.2, 3-D periodic tube, two interfaces)", sod_table),
-                ("kh", "Kelvin-Helmholtz, sharp 4:1 setup (rho 4 | 1, P = 2.5, gamma = 5/3, shear +-0.5)", kh_table),
-                ("mcnally", "Kelvin-Helmholtz, McNally, Lyra & Passy (2012) (gamma = 5/3, 2-D)", mcnally_table),
-                ("square", "Hydrostatic square (rho 4 | 1, P = 2.5, gamma = 5/3)", square_table))
-    for test, title, table in sections:
-        if any(r["test"] == test for r in records):
-            parts += [f"## {title}", "", table(records), "", _options_note(records, test), ""]
-    return "\n".join(parts)
-
-
 def save_records(records, path):
-    clean = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(clean, fh, indent=1, default=float)
+    """The records (:mod:`sphdi.records`) as JSON."""
+    save_file(path, records)
 
 
 def load_records(path):
-    with open(path) as fh:
-        return json.load(fh)
+    """The records of a file written by :func:`save_records`."""
+    return load_file(path)[0]
 
 
 # ---------------------------------------------------------------------------
@@ -560,51 +395,67 @@ CLAIM_CORNER_RATIO = 3.0      # ... and at least this factor lower under SSPH
 MCNALLY_TARGET = 0.20         # max |M/M_ref - 1| for 0.5 <= t <= 1.5 (DISPH, largest n)
 
 
+@dataclasses.dataclass(frozen=True)
+class Claim:
+    """A claim for DISPH on the records of one test (and variant), per resolution
+    (``largest``: at the largest only): DISPH's record ``d`` against that of the
+    scheme ``against`` (``s``; None: DISPH alone), where ``needs(d)``;
+    ``holds(d, s)`` and ``numbers(d, s)``, the text of the table."""
+    text: str
+    test: str
+    variant: str
+    holds: object
+    numbers: object
+    against: str = "ssph"
+    needs: object = lambda d: True
+    largest: bool = False
+
+
+def _corners(r):
+    return r.at(2.0).corner_retention
+
+
+CLAIMS = (
+    Claim("Sod: DISPH contact blip >= 3x smaller than SSPH's", "sod", None,
+          holds=lambda d, s: s.blip >= CLAIM_BLIP_RATIO * d.blip,
+          numbers=lambda d, s: f"blip DISPH {d.blip:.3f}, SSPH {s.blip:.3f} (ratio {s.blip / d.blip:.1f})"),
+    Claim("KH 4:1 2-D: DISPH M(2 tau)/M(0) >= 2x SSPH's", "kh", "2d", needs=lambda d: d.growth_2tau is not None,
+          holds=lambda d, s: d.growth_2tau >= CLAIM_KH_RATIO * s.growth_2tau,
+          numbers=lambda d, s: f"M(2tau)/M(0) DISPH {d.growth_2tau:.2f}, SSPH {s.growth_2tau:.2f} "
+                               f"(ratio {d.growth_2tau / s.growth_2tau:.1f})"),
+) + tuple(
+    Claim(f"square {variant}: corner retention at t=2 >= 0.5 (DISPH), >= 3x lower (SSPH)", "square", variant,
+          needs=lambda d: 2.0 in d.times,
+          holds=lambda d, s: _corners(d) >= CLAIM_CORNER_DISPH and _corners(s) * CLAIM_CORNER_RATIO <= _corners(d),
+          numbers=lambda d, s: f"DISPH {_corners(d):.2f}, SSPH {_corners(s):.2f}")
+    for variant in ("2d", "3d")
+) + (
+    Claim("McNally KH: DISPH within 20% of the reference for 0.5 <= t <= 1.5 (target)", "mcnally", None,
+          against=None, largest=True, holds=lambda d, s: d.deviation <= MCNALLY_TARGET,
+          numbers=lambda d, s: f"max deviation {100 * d.deviation:.0f}% at N = {d.N}"),
+)
+
+
 def _pairs(records, test, variant=None):
-    """{n: {scheme: record}} of one test (and variant)."""
+    """{n: {scheme: record}} of the runs of one test (and variant) that measured."""
     out = {}
     for r in records:
-        if (r["test"] == test and (variant is None or r["variant"] == variant) and "not_applicable" not in r
-                and "failed" not in r):
-            out.setdefault(r["n"], {})[r["scheme"]] = r
+        if r.test == test and (variant is None or r.variant == variant) and r.measured:
+            out.setdefault(r.n, {})[r.scheme] = r
     return out
 
 
 def claims(records):
-    """The claims per resolution: list of (claim, n, holds, text)."""
+    """The claims of :data:`CLAIMS` per resolution: list of (claim, n, holds, numbers)."""
     out = []
-    for n, by in sorted(_pairs(records, "sod").items()):
-        if "disph" in by and "ssph" in by:
-            d, s = by["disph"]["blip"], by["ssph"]["blip"]
-            out.append(("Sod: DISPH contact blip >= 3x smaller than SSPH's", n, s >= CLAIM_BLIP_RATIO * d,
-                        f"blip DISPH {d:.3f}, SSPH {s:.3f} (ratio {s / d:.1f})"))
-    for n, by in sorted(_pairs(records, "kh", "2d").items()):
-        if "disph" in by and "ssph" in by and "growth_2tau" in by["disph"]:
-            d, s = by["disph"]["growth_2tau"], by["ssph"]["growth_2tau"]
-            out.append(("KH 4:1 2-D: DISPH M(2 tau)/M(0) >= 2x SSPH's", n, d >= CLAIM_KH_RATIO * s,
-                        f"M(2tau)/M(0) DISPH {d:.2f}, SSPH {s:.2f} (ratio {d / s:.1f})"))
-    for variant in ("2d", "3d"):
-        for n, by in sorted(_pairs(records, "square", variant).items()):
-            if "disph" in by and "ssph" in by and "corner_retention@2" in by["disph"]:
-                d, s = by["disph"]["corner_retention@2"], by["ssph"]["corner_retention@2"]
-                holds = d >= CLAIM_CORNER_DISPH and s * CLAIM_CORNER_RATIO <= d
-                out.append((f"square {variant}: corner retention at t=2 >= 0.5 (DISPH), >= 3x lower (SSPH)", n,
-                            holds, f"DISPH {d:.2f}, SSPH {s:.2f}"))
-    mc = _pairs(records, "mcnally")
-    if mc:
-        n = max(mc)
-        if "disph" in mc[n]:
-            r = mc[n]["disph"]
-            out.append(("McNally KH: DISPH within 20% of the reference for 0.5 <= t <= 1.5 (target)", n,
-                        r["deviation"] <= MCNALLY_TARGET, f"max deviation {100 * r['deviation']:.0f}% at N = {r['N']}"))
+    for claim in CLAIMS:
+        by_n = _pairs(records, claim.test, claim.variant)
+        for n in sorted(by_n)[-1:] if claim.largest else sorted(by_n):
+            d, s = by_n[n].get("disph"), by_n[n].get(claim.against)
+            if d is None or (claim.against and s is None) or not claim.needs(d):
+                continue
+            out.append((claim.text, n, claim.holds(d, s), claim.numbers(d, s)))
     return out
-
-
-def claims_table(records):
-    rows = ["| claim | n | holds | numbers |", "| --- | ---: | --- | --- |"]
-    for claim, n, holds, text in claims(records):
-        rows.append(f"| {claim} | {n} | {'yes' if holds else 'NO'} | {text} |")
-    return "\n".join(rows)
 
 
 # ---------------------------------------------------------------------------
@@ -619,52 +470,47 @@ def _figures(records, out, log=print):
     from . import plots
 
     figs = {}
-    sod_recs = [r for r in records if r["test"] == "sod"]
-    for n in sorted({r["n"] for r in sod_recs}):
+    sod_recs = [r for r in records if r.test == "sod"]
+    for n in sorted({r.n for r in sod_recs}):
         name = f"sod_profiles_n{n}.png"
-        plots.sod_profiles([r for r in sod_recs if r["n"] == n], os.path.join(out, name))
+        plots.sod_profiles([r for r in sod_recs if r.n == n], os.path.join(out, name))
         figs[f"Sod profiles, n_left = {n}"] = name
-    if len({r["n"] for r in sod_recs}) > 1:
-        plots.sod_convergence(sod_recs, convergence_orders(records), os.path.join(out, "sod_convergence.png"))
+    if len({r.n for r in sod_recs}) > 1:
+        plots.sod_convergence(sod_recs, tables.convergence_orders(records), os.path.join(out, "sod_convergence.png"))
         figs["Sod L1 convergence"] = "sod_convergence.png"
-    kh_recs = [r for r in records if r["test"] == "kh" and "M" in r]
-    for variant in ("2d", "slab", "cube", "smooth"):
-        rs = [r for r in kh_recs if r["variant"] == variant]
+
+    def maps(prefix, caption, title, rs, **options):
+        """The density maps of the runs ``rs`` at their largest resolution (``title``
+        with its n and N)."""
         if not rs:
-            continue
-        n = max(r["n"] for r in rs)
-        top = [r for r in rs if r["n"] == n]
-        name = f"kh_{variant}_n{n}_maps.png"
-        plots.density_maps(top, os.path.join(out, name),
-                           f"KH sharp 4:1 setup, {variant}, n = {n} ({top[0]['N']} particles), gamma = 5/3",
-                           vmin=1.0, vmax=4.0, time_label=lambda k: f"t = {k} tau_KH")
-        figs[f"KH {variant} density maps"] = name
+            return
+        n = max(r.n for r in rs)
+        top = [r for r in rs if r.n == n]
+        name = f"{prefix}_n{n}_maps.png"
+        plots.density_maps(top, os.path.join(out, name), title.format(n=n, N=top[0].N), **options)
+        figs[caption] = name
+
+    kh_recs = [r for r in records if r.test == "kh" and r.measured]
+    for variant in ("2d", "slab", "cube", "smooth"):
+        maps(f"kh_{variant}", f"KH {variant} density maps",
+             f"KH sharp 4:1 setup, {variant}, n = {{n}} ({{N}} particles), gamma = 5/3",
+             [r for r in kh_recs if r.variant == variant], vmin=1.0, vmax=4.0, time_label=lambda k: f"t = {k} tau_KH")
     if kh_recs:
         plots.kh_amplitude(kh_recs, os.path.join(out, "kh_amplitude.png"),
                            "KH sharp 4:1 setup: mode amplitude (rho 4 | 1, shear +-0.5, gamma 5/3)")
         figs["KH mode amplitude"] = "kh_amplitude.png"
-    mc = [r for r in records if r["test"] == "mcnally" and "M" in r]
+    mc = [r for r in records if r.test == "mcnally" and r.measured]
     if mc:
         t_ref, M_ref = analysis.load_mcnally_reference(mcnally_reference_path())
         plots.mcnally_amplitude(mc, t_ref, M_ref, os.path.join(out, "mcnally_amplitude.png"))
         figs["McNally KH mode amplitude"] = "mcnally_amplitude.png"
-        n = max(r["n"] for r in mc)
-        top = [r for r in mc if r["n"] == n]
-        plots.density_maps(top, os.path.join(out, f"mcnally_n{n}_maps.png"),
-                           f"KH McNally et al. (2012), n = {n} ({top[0]['N']} particles)", vmin=1.0, vmax=2.0)
-        figs["McNally KH density maps"] = f"mcnally_n{n}_maps.png"
-    sq = [r for r in records if r["test"] == "square" and "_maps" in r]
+        maps("mcnally", "McNally KH density maps", "KH McNally et al. (2012), n = {n} ({N} particles)", mc,
+             vmin=1.0, vmax=2.0)
+    sq = [r for r in records if r.test == "square" and r.maps is not None]
     for variant in ("2d", "3d"):
-        rs = [r for r in sq if r["variant"] == variant]
-        if not rs:
-            continue
-        n = max(r["n"] for r in rs)
-        top = [r for r in rs if r["n"] == n]
-        name = f"square_{variant}_n{n}_maps.png"
-        plots.density_maps(top, os.path.join(out, name),
-                           f"Hydrostatic square, {variant}, n = {n} ({top[0]['N']} particles), gamma = 5/3",
-                           vmin=1.0, vmax=4.0)
-        figs[f"square {variant} density maps"] = name
+        maps(f"square_{variant}", f"square {variant} density maps",
+             f"Hydrostatic square, {variant}, n = {{n}} ({{N}} particles), gamma = 5/3",
+             [r for r in sq if r.variant == variant], vmin=1.0, vmax=4.0)
     log(f"  figures: {', '.join(figs.values())}")
     return figs
 
@@ -681,9 +527,9 @@ def _setup_text(records):
 def _report_body(records, figs, extra, figure_dir=""):
     """The generated part of a report: setup, tables, claims, figures (links into
     ``figure_dir``)."""
-    text = [_setup_text(records), "", markdown_tables(records)]
+    text = [_setup_text(records), "", tables.markdown_tables(records)]
     if claims(records):
-        text += ["### The claims", "", claims_table(records), ""]
+        text += ["### The claims", "", tables.claims_table(claims(records)), ""]
     if extra:
         text += [extra, ""]
     if figs:
@@ -777,14 +623,14 @@ def demo(out="out/demo", n=DEMO_SOD_N, nprocs=1, lattice_kind="glass", options=N
     log(f"SPH-DI demo: 3-D Sod shock tube, n_left = {n}, gamma = 1.4, t = 0.2, schemes {', '.join(SCHEMES)}")
     records = sod([n], out=out, nprocs=nprocs, lattice_kind=lattice_kind, options=options, log=log)
     plots.sod_profiles(records, os.path.join(out, "sod_profiles.png"))
-    table = sod_table(records)
+    table = tables.sod_table(records)
     elapsed = time.perf_counter() - start
     write_report(records, out, "SPH-DI demo: 3-D Sod shock tube", {"Sod profiles": "sod_profiles.png"},
                  extra=f"Total wall time of the demo: {elapsed:.0f} s.")
     log("")
     log(table)
     log("")
-    log(claims_table(records))
+    log(tables.claims_table(claims(records)))
     log(f"\nwrote {os.path.join(out, 'sod_profiles.png')} and {os.path.join(out, 'validation.md')} "
         f"({elapsed:.0f} s)")
     return records

@@ -94,7 +94,7 @@ def no_nan(rec):
         assert rec.error and rec.error.startswith("ERROR"), rec
         assert "non-finite values in the output" not in rec.why
     else:
-        assert all(np.isfinite(v) for v in rec.numbers.values() if isinstance(v, float)), rec
+        assert all(np.isfinite(v) for v in rec.numbers().values() if isinstance(v, float)), rec
 
 
 @pytest.mark.parametrize("scheme,extra", [("ssph", ""), ("disph", "exponent 0.1")])
@@ -103,8 +103,8 @@ def test_sedov_2d_shock_radius(out, scheme, extra):
     print(rec)
     no_nan(rec)
     assert rec.outcome == "accurate"
-    assert abs(rec.numbers["R_sim/R-1"]) < 0.05
-    assert rec.numbers["dE/E"] < 1e-2
+    assert abs(rec.radius_error) < 0.05
+    assert rec.energy_error < 1e-2
 
 
 def test_sedov_3d_shock_radius(out):
@@ -114,8 +114,8 @@ def test_sedov_3d_shock_radius(out):
     rec = extremes.sedov_case(3, 32, "disph", "exponent auto 100", out)
     print(rec)
     no_nan(rec)
-    assert abs(rec.numbers["R_sim/R-1"]) < 0.05
-    assert rec.numbers["max internal rho/rho2"] < 3.0
+    assert abs(rec.radius_error) < 0.05
+    assert rec.internal_rho_max < 3.0
 
 
 @pytest.mark.parametrize("dim,n", [(2, 64)])
@@ -129,7 +129,7 @@ def test_sedov_plain_disph_fails_clearly(out, dim, n):
     if rec.outcome == "failed":
         assert re.search(r"atom \d+ .* at step \d+", rec.why), rec.why
     else:
-        assert rec.numbers["max internal rho/rho2"] > 10.0
+        assert rec.internal_rho_max > 10.0
 
 
 @pytest.mark.parametrize("scheme", ["ssph", "disph"])
@@ -137,8 +137,8 @@ def test_noh_2d_post_shock_density(out, scheme):
     rec = extremes.noh_case(2, 48, scheme, "", out)
     print(rec)
     no_nan(rec)
-    assert abs(rec.numbers["post-shock rho/rho_post-1"]) < 0.10
-    assert rec.numbers["centre u err (wall heating)"] > 0.2      # wall heating is there, and reported
+    assert abs(rec.post_rho_error) < 0.10
+    assert rec.centre_u_error > 0.2      # wall heating is there, and reported
 
 
 def test_contact_at_density_ratio_1000(out):
@@ -147,11 +147,11 @@ def test_contact_at_density_ratio_1000(out):
     print(disph, ssph)
     no_nan(disph)
     no_nan(ssph)
-    assert disph.numbers["blip t=0"] < 1e-2
-    assert ssph.numbers["blip t=0"] > 1.0
-    assert disph.numbers["corner retention"] > 0.9
+    assert disph.blip0 < 1e-2
+    assert ssph.blip0 > 1.0
+    assert disph.corner_retention > 0.9
     for rec in (disph, ssph):
-        assert 0 < rec.numbers["dt (min)"] <= rec.numbers["dt (first)"] * 1.01
+        assert 0 < rec.dt_min <= rec.dt_first * 1.01
 
 
 def test_vacuum_expansion(out):
@@ -159,9 +159,9 @@ def test_vacuum_expansion(out):
         rec = extremes.blob_case(2, 64, scheme, out, t_end=0.3, fix_h_extra="hmax 0.3")
         print(rec)
         no_nan(rec)
-        assert rec.numbers["r_out/bound"] <= 1.0
-        assert rec.numbers["dE/E"] < 1e-2
-        assert rec.numbers["min P/P0"] > 0.0
+        assert rec.front <= 1.0
+        assert rec.energy_error < 1e-2
+        assert rec.p_min > 0.0
     # (with the default keywords the limit grows with h: test_ghost_cutoff.py)
 
 
@@ -175,10 +175,9 @@ def test_vacuum_expansion_with_overflow_clamp_to_t1(out, scheme):
     print(rec)
     no_nan(rec)
     assert rec.outcome == "accurate", rec.why
-    numbers = rec.numbers
-    assert numbers["r_out/bound"] <= 1.0 and numbers["dE/E"] < 1e-2
-    assert 0 < numbers["clamped (max)"] < rec.N // 2
-    assert numbers["median neighbors"] >= 10
+    assert rec.front <= 1.0 and rec.energy_error < 1e-2
+    assert 0 < rec.clamped_max < rec.N // 2
+    assert rec.neighbors >= 10
     assert any(re.match(r"Fix disph/h: \d+ particles need a smoothing length above the limit 0.3 at step \d+ "
                         r"\(the largest about \S+\): held at the limit", w) for w in rec.warnings), rec
     assert any(re.match(r"Fix disph/h: \d+ particle-steps were held at the smoothing-length limit", w)
@@ -194,9 +193,9 @@ def test_vacuum_expansion_with_clamp_but_no_hmax_holds_nobody(out):
     print(rec)
     no_nan(rec)
     assert rec.outcome == "accurate", rec.why
-    assert rec.numbers["dE/E"] < 1e-2
-    assert rec.numbers["clamped (max)"] == 0
-    assert rec.numbers["median neighbors"] >= 10    # measured 18 (NNGB 20)
+    assert rec.energy_error < 1e-2
+    assert rec.clamped_max == 0
+    assert rec.neighbors >= 10    # measured 18 (NNGB 20)
 
 
 def test_ill_conditioned_disph_volume_element_warns(out):
@@ -233,17 +232,17 @@ def test_pairing_instability(out):
     print(exact, tc92)
     for rec in (exact, tc92):
         no_nan(rec)
-    assert exact.numbers["paired (d_nn<0.5a)"] > 0.3
-    assert tc92.numbers["paired (d_nn<0.5a)"] < 0.05
+    assert exact.paired > 0.3
+    assert tc92.paired < 0.05
 
 
 def test_three_decades_of_h(out):
     rec = extremes.graded_case(64, "disph", out)
     print(rec)
     no_nan(rec)
-    assert rec.numbers["h_max/h_min"] > 500
-    assert rec.numbers["v/c rms (middle)"] < 0.05
-    assert rec.numbers["|P-P0|/P0 median (middle)"] < 0.05
+    assert rec.h_ratio > 500
+    assert rec.v_rms_middle < 0.05
+    assert rec.p_error_middle < 0.05
 
 
 @pytest.mark.parametrize("scheme", ["ssph", "disph"])
@@ -251,8 +250,8 @@ def test_settled_glass_stays_at_rest(out, scheme):
     rec = extremes.longrun_case(2, 32, 1000, scheme, out)
     print(rec)
     no_nan(rec)
-    assert rec.numbers["dE/E"] < 1e-5
-    assert rec.numbers["v_rms/c"] < 0.01
+    assert rec.energy_error < 1e-5
+    assert rec.v_rms < 0.01
 
 
 def test_time_step_beyond_cfl_fails_clearly(out):
@@ -273,7 +272,7 @@ def test_disph_is_scale_free_over_the_float_range(out, exponent10):
     rec = extremes.scale_case(exponent10, "disph", out)
     no_nan(rec)
     assert rec.outcome == "accurate", rec.why
-    assert rec.numbers["v_rms/c"] == pytest.approx(ref.numbers["v_rms/c"], rel=1e-6)
+    assert rec.v_rms == pytest.approx(ref.v_rms, rel=1e-6)
 
 
 PAGE = os.path.join(os.path.dirname(__file__), "..", "..", "doc", "stability.md")
@@ -320,3 +319,38 @@ def test_merge_keeps_the_other_tests_records(tmp_path):
     page.write_text(text)
     assert sphdi_main(["extremes", "--rewrite", "--out", str(tmp_path / "out"), "--doc", str(page)]) == 0
     assert page.read_text() == new
+
+
+def test_records_round_trip_and_merge(tmp_path, monkeypatch):
+    """The page's records (one dataclass per kind of case) written to records.json
+    and read back are the same records, of the same kinds, and give the page's table
+    to the letter; --merge of a rerun of one test (run_all replaced: it returns that
+    test's records as they were, no LAMMPS run) rewrites the page unchanged."""
+    from sphdi import records, tables
+
+    (tmp_path / "doc").mkdir()
+    page = _page_copy(tmp_path / "doc")      # the page's figure links name out/extremes beside doc/
+    monkeypatch.chdir(tmp_path)
+    text = page.read_text()
+    size, recs, figs = extremes.load_records(extremes.records_path(str(page)))
+    kinds = {type(r) for r in recs}
+    assert kinds == {records.Sedov, records.Noh, records.Contact, records.Vacuum, records.Pairing, records.Graded,
+                     records.LongRun, records.TimeStep, records.Scale}
+    block = text.split(extremes.BLOCK_BEGIN.format("table"))[1].split(extremes.BLOCK_END.format("table"))[0]
+    assert tables.envelope_table(recs) == block.strip()
+    # every measured number of the table is a field of the record
+    contact = next(r for r in recs if isinstance(r, records.Contact) and r.outcome != "failed")
+    assert contact.numbers()[f"blip t={contact.t_end:g}"] == contact.blip_end
+    saved = tmp_path / "out" / "extremes" / "records.json"
+    extremes.save_records(str(saved), size, recs, figs)
+    assert extremes.load_records(str(saved)) == (size, recs, figs)
+
+    rerun = [r for r in recs if r.test == "energy scale"]
+    monkeypatch.setattr(extremes, "run_all", lambda size, out, only, cache=None: (rerun, {}))
+    assert extremes.main(["--only", "scale", "--merge", "--out", "out/extremes", "--doc", str(page)]) == 0
+    assert page.read_text() == text
+    assert extremes.load_records(str(saved)) == (size, recs, figs)
+    # without records beside the page there is nothing to merge into
+    os.remove(extremes.records_path(str(page)))
+    with pytest.raises(SystemExit):
+        extremes.main(["--only", "scale", "--merge", "--out", "out/extremes", "--doc", str(page)])

@@ -182,17 +182,16 @@ def test_sod_tube_from_lattices_is_wrong_a_glass_is_right(tmp_path):
     gives +24% / +26%, the jittered lattice +9% / 0%, the glass -1%)."""
     from sphdi import validate
 
-    records = {r["start"]: r for r in validate.sod_starts([32], schemes=("disph",), out=str(tmp_path),
+    records = {r.start: r for r in validate.sod_starts([32], schemes=("disph",), out=str(tmp_path),
                                                           log=lambda *a: None)}
     error = {}
     for start, r in records.items():
-        error[start] = r["star_density"] / r["rho_star"] - 1
-        print(start, f"star density {error[start]:+.3f}", f"P step {r['contact_step']:+.3f}",
-              f"blip {r['blip']:.3f}")
-    assert error["lattice"] > 0.15 and records["lattice"]["contact_step"] < -0.4
-    assert abs(error["glass"]) < 0.05 and abs(records["glass"]["contact_step"]) < 0.1
+        error[start] = r.star_density / r.rho_star - 1
+        print(start, f"star density {error[start]:+.3f}", f"P step {r.contact_step:+.3f}", f"blip {r.blip:.3f}")
+    assert error["lattice"] > 0.15 and records["lattice"].contact_step < -0.4
+    assert abs(error["glass"]) < 0.05 and abs(records["glass"].contact_step) < 0.1
     assert abs(error["jittered lattice"]) < 0.5 * error["lattice"]
-    assert abs(records["jittered lattice"]["contact_step"]) < 0.5 * abs(records["lattice"]["contact_step"])
+    assert abs(records["jittered lattice"].contact_step) < 0.5 * abs(records["lattice"].contact_step)
     # fix disph/h warned for the perfect lattices only
     for start, warned in (("lattice", True), ("jittered_lattice", False), ("glass", False)):
         log = next((tmp_path / start / "runs").glob("sod3d_n32_disph")) / "log.lammps"

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sphdi import run, scenes, validate
+from sphdi import run, scenes, tables, validate
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -50,7 +50,7 @@ def square_records(tmp_path_factory):
 
 
 def _by(records, **kw):
-    found = [r for r in records if all(r.get(k) == v for k, v in kw.items())]
+    found = [r for r in records if all(getattr(r, k) == v for k, v in kw.items())]
     assert len(found) == 1, kw
     return found[0]
 
@@ -60,8 +60,8 @@ def _by(records, **kw):
 
 def test_sod_contact_blip_disph_3x_smaller(sod_records):
     """Sod: DISPH has a much smaller pressure blip at the contact than SSPH."""
-    d = _by(sod_records, scheme="disph", n=SOD_N)["blip"]
-    s = _by(sod_records, scheme="ssph", n=SOD_N)["blip"]
+    d = _by(sod_records, scheme="disph", n=SOD_N).blip
+    s = _by(sod_records, scheme="ssph", n=SOD_N).blip
     print(f"contact blip n_left={SOD_N}: disph {d:.3f} ssph {s:.3f}")
     assert s >= 3.0 * d
 
@@ -71,16 +71,16 @@ def test_sod_errors_conservation_and_convergence(sod_records):
     conservation, errors decreasing with resolution, right rarefaction plateau."""
     for scheme in validate.SCHEMES:
         r = _by(sod_records, scheme=scheme, n=SOD_N)
-        print(scheme, {k: round(r[k], 4) for k in ("l1_rho", "l1_p", "l1_vx", "blip", "rarefaction_plateau")},
-              f"energy {r['energy_error']:.1e}")
+        print(scheme, {k: round(getattr(r, k), 4) for k in ("l1_rho", "l1_p", "l1_vx", "blip",
+                                                             "rarefaction_plateau")}, f"energy {r.energy_error:.1e}")
         # measured at n_left = 48: 0.015 / 0.016 / 0.031 (disph, ssph), 0.019 / 0.021 / 0.041 (idealgas)
         slack = 1.0 if scheme != "sph/idealgas" else 1.3
-        assert r["l1_rho"] < 0.02 * slack and r["l1_p"] < 0.02 * slack and r["l1_vx"] < 0.04 * slack
+        assert r.l1_rho < 0.02 * slack and r.l1_p < 0.02 * slack and r.l1_vx < 0.04 * slack
         # the rarefaction plateau is right (a cubic lattice gets P = 0.42 here instead of 0.30)
-        assert abs(r["rarefaction_plateau"] - r["p_star"]) < 0.05 * r["p_star"]
+        assert abs(r.rarefaction_plateau - r.p_star) < 0.05 * r.p_star
         limit = 1e-3 if scheme != "sph/idealgas" else 1e-2
-        assert abs(r["energy_error"]) < limit
-    orders = validate.convergence_orders(sod_records)
+        assert abs(r.energy_error) < limit
+    orders = tables.convergence_orders(sod_records)
     for scheme in ("disph", "ssph"):
         o = orders[("3d", scheme)]
         print(scheme, "observed order", {k: round(v, 2) for k, v in o.items() if k != "ns"})
@@ -105,11 +105,11 @@ def test_kh_seed_2d_disph_keeps_more_of_the_mode_than_ssph(kh_records):
     0.36 / 0.22 on the current one."""
     d = _by(kh_records, scheme="disph")
     s = _by(kh_records, scheme="ssph")
-    m_d, m_s = np.array(d["M"]) / d["M0"], np.array(s["M"]) / s["M0"]
+    m_d, m_s = np.array(d.M) / d.M0, np.array(s.M) / s.M0
     print("M/M0 disph", np.round(m_d, 2))
     print("M/M0 ssph ", np.round(m_s, 2))
     assert len(m_d) == len(m_s) == 21      # t = 0, 0.1, ..., 2 tau
-    assert d["growth_1tau"] > s["growth_1tau"]
+    assert d.growth_1tau > s.growth_1tau
     assert m_d[11:].mean() > m_s[11:].mean()
 
 
@@ -121,18 +121,19 @@ def test_square_keeps_its_corners_under_disph_only(square_records):
     >= 0.5) and loses them under SSPH (at least 3x lower)."""
     d = _by(square_records, scheme="disph")
     s = _by(square_records, scheme="ssph")
-    print(f"corner retention t=2: disph {d['corner_retention@2']:.2f} ssph {s['corner_retention@2']:.2f}; "
-          f"inside fraction {d['inside_fraction@2']:.3f} / {s['inside_fraction@2']:.3f}")
-    assert d["corner_retention@2"] >= 0.5
-    assert 3.0 * s["corner_retention@2"] <= d["corner_retention@2"]
-    assert d["p_l1@2"] < s["p_l1@2"]
+    d, s = d.at(2.0), s.at(2.0)
+    print(f"corner retention t=2: disph {d.corner_retention:.2f} ssph {s.corner_retention:.2f}; "
+          f"inside fraction {d.inside_fraction:.3f} / {s.inside_fraction:.3f}")
+    assert d.corner_retention >= 0.5
+    assert 3.0 * s.corner_retention <= d.corner_retention
+    assert d.p_l1 < s.p_l1
 
 
 def test_square_metrics_nd_is_the_analysis_definition_in_2d(square_records):
     from sphdi import analysis
 
     rec = _by(square_records, scheme="ssph")
-    scene, snap0, snap = rec["_scene"], rec["_maps"][0.0], rec["_maps"][2.0]
+    scene, snap0, snap = rec.scene, rec.maps[0.0], rec.maps[2.0]
     ours = analysis.square_metrics_nd(scene, snap0, snap)
     ref = analysis.square_metrics(snap0["x"], snap0["y"], snap["x"], snap["y"], snap0["type"] == 1,
                                   run.pressure(snap, scene), np.c_[snap["vx"], snap["vy"]])
@@ -221,3 +222,27 @@ def test_scene_scripts_run_with_lmp(tmp_path):
     assert "L1(rho)=" in out and "blip=" in out
     # one continuous run, a snapshot exactly at each output time (TIME is %.16g)
     assert "(t=0.1)" in out and "(t=0.2)" in out
+
+
+def test_records_round_trip(sod_records, kh_records, square_records, tmp_path):
+    """The records of the three tests written to JSON and read back are the same
+    records (their kinds, the square's states per time) and give the same tables
+    and claims to the letter; the snapshots stay in memory only."""
+    from sphdi import records
+
+    # and a run that did not happen: sph/idealgas cannot represent the square's gamma
+    missing = records.Square(test="square", variant="2d", scheme="sph/idealgas", n=SQUARE_N, N=square_records[0].N,
+                             dimension=2, gamma=5 / 3, not_applicable=validate.NOT_APPLICABLE)
+    recs = sod_records + kh_records + square_records + [missing]
+    path = tmp_path / "results.json"
+    validate.save_records(recs, str(path))
+    again = validate.load_records(str(path))
+    assert again == recs
+    assert [type(r) for r in again] == [type(r) for r in recs]
+    assert all(isinstance(s, records.SquareState) for r in again if r.test == "square" and r.measured
+               for s in r.states)
+    assert all(r.scene is None and r.maps is None for r in again)
+    assert tables.markdown_tables(again) == tables.markdown_tables(recs)
+    assert validate.NOT_APPLICABLE in tables.square_table(again)
+    assert validate.claims(again) == validate.claims(recs)
+    assert {c[0] for c in validate.claims(recs)} == {validate.CLAIMS[k].text for k in (0, 1, 2)}
