@@ -394,6 +394,19 @@ def write_cosmo_ics(prefix, box, n, redshift, cosmology=None, atom_style="hybrid
     return scene, [f"{prefix}.data", f"{prefix}.hdf5", f"{prefix}.gadget.hdf5"]
 
 
+def add_box_arguments(parser, n, n_help, box, box_help, z_begin, outputs, out):
+    """The options of a command that runs a box from :func:`write_cosmo_ics`: --n
+    particles per dimension, --box edge, --z-begin start and --z output
+    redshifts, --seed, --np MPI ranks and --out directory (with these defaults)."""
+    parser.add_argument("--n", type=int, default=n, help=f"{n_help} (default {n})")
+    parser.add_argument("--box", type=float, default=box, help=box_help)
+    parser.add_argument("--z-begin", type=float, default=z_begin)
+    parser.add_argument("--z", type=float, nargs="+", default=list(outputs), help="output redshifts")
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--np", type=int, default=1, help="MPI ranks")
+    parser.add_argument("--out", default=out)
+
+
 def main(argv=None):
     """python -m sphdi cosmo-ics: write Zel'dovich/2LPT initial conditions."""
     parser = argparse.ArgumentParser(prog="python -m sphdi cosmo-ics",

@@ -261,17 +261,13 @@ def main(argv=None):
                                      description="A flat Lambda-CDM box with gas and dark matter (2LPT ICs at "
                                                  "z = 49, DISPH or SSPH + PPPM gravity, fix disph/cosmo) to z = 0: "
                                                  "Layzer-Irvine energy equation, wall-time split, SWIFT snapshots")
-    parser.add_argument("--n", type=int, default=32, help="particles per dimension per species (default 32)")
-    parser.add_argument("--box", type=float, help=f"comoving box edge in Mpc (default {DEFAULT_BOX_MPC_H:g} Mpc/h)")
+    cosmo_scenes.add_box_arguments(parser, 32, "particles per dimension per species", None,
+                                   f"comoving box edge in Mpc (default {DEFAULT_BOX_MPC_H:g} Mpc/h)",
+                                   DEFAULT_Z_BEGIN, DEFAULT_OUTPUTS, "out/lcdm")
     parser.add_argument("--formulation", nargs="+", default=list(FORMULATIONS), choices=FORMULATIONS)
-    parser.add_argument("--z-begin", type=float, default=DEFAULT_Z_BEGIN)
-    parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_OUTPUTS), help="output redshifts")
-    parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--dlna", type=float, default=Options.dlna)
     parser.add_argument("--accel", type=float, default=Options.accel)
     parser.add_argument("--pair-extra", default="", help="more pair disph keywords, e.g. 'exponent auto 100'")
-    parser.add_argument("--np", type=int, default=1, help="MPI ranks")
-    parser.add_argument("--out", default="out/lcdm")
     parser.add_argument("--figures", help="directory of the figures (e.g. doc/figures/cosmology)")
     args = parser.parse_args(argv)
     options = Options(dlna=args.dlna, accel=args.accel, nprocs=args.np, pair_extra=args.pair_extra)

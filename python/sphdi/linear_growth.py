@@ -239,19 +239,14 @@ def main(argv=None):
                                      description="Linear growth of a dark-matter-only box (2LPT ICs, "
                                                  "fix disph/cosmo + grav/long + PPPM): P(k, a) / (P(k, a_i) "
                                                  "(D(a)/D(a_i))^2) per k bin and output redshift")
-    parser.add_argument("--n", type=int, default=64, help="particles per dimension (default 64)")
-    parser.add_argument("--box", type=float, default=DEFAULT_BOX, help="comoving box edge in Mpc")
-    parser.add_argument("--z-begin", type=float, default=DEFAULT_Z_BEGIN)
-    parser.add_argument("--z", type=float, nargs="+", default=list(DEFAULT_OUTPUTS), help="output redshifts")
-    parser.add_argument("--seed", type=int, default=1)
+    cosmo_scenes.add_box_arguments(parser, 64, "particles per dimension", DEFAULT_BOX, "comoving box edge in Mpc",
+                                   DEFAULT_Z_BEGIN, DEFAULT_OUTPUTS, "out/linear_growth")
     parser.add_argument("--lpt", type=int, default=2, choices=(1, 2))
     parser.add_argument("--dlna", type=float, default=0.02, help="largest step in ln a")
     parser.add_argument("--sigma8", type=float, default=Cosmology.sigma8,
                         help="amplitude of the spectrum (e.g. 0.01: every mode linear to z = 0)")
     parser.add_argument("--lattice", action="store_true",
                         help="also the linear theory of the particle lattice (its measured dynamical matrix)")
-    parser.add_argument("--np", type=int, default=1, help="MPI ranks")
-    parser.add_argument("--out", default="out/linear_growth")
     args = parser.parse_args(argv)
     result = run_linear_growth(args.out, n=args.n, box=args.box, z_begin=args.z_begin, outputs=args.z,
                                seed=args.seed, lpt_order=args.lpt, nprocs=args.np, dlna=args.dlna,

@@ -1,46 +1,35 @@
 find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
 
+# test_NAME (test_NAME.cpp and the given sources of src/SPH-DI) of a LAMMPS-free unit
+function(sphdi_unit_test name)
+  list(TRANSFORM ARGN PREPEND ${PROJECT_SOURCE_DIR}/src/SPH-DI/)
+  add_executable(test_${name} test_${name}.cpp ${ARGN})
+  target_include_directories(test_${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
+  target_link_libraries(test_${name} PRIVATE GTest::gtest_main)
+  add_test(NAME ${name} COMMAND test_${name})
+endfunction()
+
 # kernel and formulation units: header-only physics, no LAMMPS needed
-add_executable(test_kernel test_kernel.cpp)
-target_include_directories(test_kernel PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_kernel PRIVATE GTest::gtest_main)
-add_test(NAME kernel COMMAND test_kernel)
+sphdi_unit_test(kernel)
 
 # gravitational softening and Ewald split: header-only, no LAMMPS needed
-add_executable(test_softening test_softening.cpp)
-target_include_directories(test_softening PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_softening PRIVATE GTest::gtest_main)
-add_test(NAME softening COMMAND test_softening)
+sphdi_unit_test(softening)
 
 # unit-style conversions: header-only, no LAMMPS needed
-add_executable(test_units test_units.cpp)
-target_include_directories(test_units PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_units PRIVATE GTest::gtest_main)
-add_test(NAME units COMMAND test_units)
+sphdi_unit_test(units)
 
 # artificial conduction: header-only, no LAMMPS needed
-add_executable(test_conduction test_conduction.cpp)
-target_include_directories(test_conduction PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_conduction PRIVATE GTest::gtest_main)
-add_test(NAME conduction COMMAND test_conduction)
+sphdi_unit_test(conduction)
 
 # the perfect-lattice check: LAMMPS-free
-add_executable(test_lattice test_lattice.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_lattice.cpp)
-target_include_directories(test_lattice PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_lattice PRIVATE GTest::gtest_main)
-add_test(NAME lattice COMMAND test_lattice)
+sphdi_unit_test(lattice sphdi_lattice.cpp)
 
 # the smoothing-length solve and the SPH sums of one particle: LAMMPS-free
-add_executable(test_density test_density.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_density.cpp)
-target_include_directories(test_density PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_density PRIVATE GTest::gtest_main)
-add_test(NAME density COMMAND test_density)
+sphdi_unit_test(density sphdi_density.cpp)
 
-add_executable(test_neighbors test_neighbors.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_neighbors.cpp)
-target_include_directories(test_neighbors PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_neighbors PRIVATE GTest::gtest_main)
-add_test(NAME neighbors COMMAND test_neighbors)
+# the neighbor list kept over steps: LAMMPS-free
+sphdi_unit_test(neighbors sphdi_neighbors.cpp)
 
 # the plugin inside a real LAMMPS instance, through the C library API
 add_executable(test_plugin test_plugin.cpp)
@@ -56,19 +45,10 @@ add_dependencies(test_plugin sphdiplugin)
 add_test(NAME plugin COMMAND test_plugin)
 
 # the expanding background (Friedmann equation, drift and kick integrals): no LAMMPS
-add_executable(test_cosmology test_cosmology.cpp ${PROJECT_SOURCE_DIR}/src/SPH-DI/sphdi_cosmology.cpp)
-target_include_directories(test_cosmology PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_cosmology PRIVATE GTest::gtest_main)
-add_test(NAME cosmology COMMAND test_cosmology)
+sphdi_unit_test(cosmology sphdi_cosmology.cpp)
 
 # individual time steps: the bins, the integer timeline, the limiter (header-only)
-add_executable(test_timebins test_timebins.cpp)
-target_include_directories(test_timebins PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_timebins PRIVATE GTest::gtest_main)
-add_test(NAME timebins COMMAND test_timebins)
+sphdi_unit_test(timebins)
 
 # the artificial viscosity and its time-dependent switches: header-only, no LAMMPS
-add_executable(test_viscosity test_viscosity.cpp)
-target_include_directories(test_viscosity PRIVATE ${PROJECT_SOURCE_DIR}/src/SPH-DI)
-target_link_libraries(test_viscosity PRIVATE GTest::gtest_main)
-add_test(NAME viscosity COMMAND test_viscosity)
+sphdi_unit_test(viscosity)

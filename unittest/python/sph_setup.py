@@ -113,6 +113,33 @@ def write_random_gas(directory, n_per_side, seed):
     return directory
 
 
+RESTART_HEAD = """
+units lj
+atom_style sph
+atom_modify map array
+{setup}
+{pair}
+fix h all disph/h 40
+fix integrate all sph
+fix dt all disph/dt 0.3{dt_keywords}
+compute st all disph/atom{st_columns}
+neighbor 0.02 bin
+neigh_modify every 1 delay 0 check yes
+{timestep}
+"""
+
+
+def restart_script(setup, pair_style, body, dt_keywords="", st_columns=""):
+    """The input of the restart tests on the gas of :func:`write_random_gas`:
+    ``setup`` (read_data gas.data, or read_restart FILE: then the pair style and
+    the time step come from the restart file), fix disph/h, sph, disph/dt (with
+    ``dt_keywords``), compute disph/atom st (with ``st_columns``), then ``body``."""
+    fresh = not setup.startswith("read_restart")
+    return RESTART_HEAD.format(setup=setup, pair=f"{pair_style}\npair_coeff * * 1.6666666666666667" if fresh else "",
+                               timestep="timestep 1e-3" if fresh else "", dt_keywords=dt_keywords,
+                               st_columns=st_columns) + body
+
+
 def cubic_gas_commands(units="lj", u=1.0):
     """LAMMPS commands of a 4 x 4 x 4 simple cubic gas of unit masses, esph = u."""
     return f"""

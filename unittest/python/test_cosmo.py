@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+from cosmo_boxes import box_fixtures, run_box
 from mpi_run import lmp_mpi, read_last_dump
 
 L, N, H0, G = 10.0, 8, 100.0, 43.00917
@@ -71,29 +72,10 @@ print "FINAL $(time:%.17g) $(f_cosmo[1]:%.17g) $(step)"
 
 
 def run(tmp_path_factory, name, nprocs, **kwargs):
-    cwd = tmp_path_factory.mktemp(name)
-    log = lmp_mpi(nprocs, script(**kwargs), str(cwd))
-    final = [l.split() for l in log.splitlines() if l.startswith("FINAL")][0]
-    series = np.loadtxt(cwd / "series.txt")
-    series = series[np.unique(series[:, 0], return_index=True)[1]]    # step 0 of 'run 0' twice
-    return dict(log=log, start=read_last_dump(cwd / "start.dump"), end=read_last_dump(cwd / "end.dump"),
-                series=series, t=float(final[1]), a=float(final[2]),
-                steps=int(final[3]))
+    return run_box(tmp_path_factory, name, nprocs, script(**kwargs))
 
 
-@pytest.fixture(scope="module")
-def eds(tmp_path_factory):
-    return run(tmp_path_factory, "eds", 1)
-
-
-@pytest.fixture(scope="module")
-def eds_2ranks(tmp_path_factory):
-    return run(tmp_path_factory, "eds2", 2)
-
-
-@pytest.fixture(scope="module")
-def lcdm(tmp_path_factory):
-    return run(tmp_path_factory, "lcdm", 1, omega_m=0.3, omega_lambda=0.7)
+eds, eds_2ranks, lcdm = box_fixtures(script)
 
 
 def a_eds(t):

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pytest
 
+from cosmo_boxes import box_fixtures
 from mpi_run import lmp_mpi, read_last_dump
 
 H0, G = 100.0, 43.00917
@@ -77,29 +78,7 @@ print "FINAL $(time:%.17g) $(f_cosmo[1]:%.17g) $(step)"
 """
 
 
-def run_uniform(tmp_path_factory, name, nprocs, **kwargs):
-    cwd = tmp_path_factory.mktemp(name)
-    log = lmp_mpi(nprocs, uniform_script(**kwargs), str(cwd))
-    final = [l.split() for l in log.splitlines() if l.startswith("FINAL")][0]
-    series = np.loadtxt(cwd / "series.txt")
-    series = series[np.unique(series[:, 0], return_index=True)[1]]    # step 0 of 'run 0' twice
-    return dict(log=log, start=read_last_dump(cwd / "start.dump"), end=read_last_dump(cwd / "end.dump"),
-                series=series, a=float(final[2]), steps=int(final[3]))
-
-
-@pytest.fixture(scope="module")
-def eds(tmp_path_factory):
-    return run_uniform(tmp_path_factory, "mix_eds", 1)
-
-
-@pytest.fixture(scope="module")
-def eds_2ranks(tmp_path_factory):
-    return run_uniform(tmp_path_factory, "mix_eds2", 2)
-
-
-@pytest.fixture(scope="module")
-def lcdm(tmp_path_factory):
-    return run_uniform(tmp_path_factory, "mix_lcdm", 1, omega_m=0.3, omega_lambda=0.7)
+eds, eds_2ranks, lcdm = box_fixtures(uniform_script, prefix="mix_")
 
 
 @pytest.mark.parametrize("model", ["eds", "lcdm"])

@@ -18,33 +18,17 @@ def data_dir(tmp_path_factory):
 
 
 def script(setup, steps, dumptimes, tail=""):
-    pair = "" if setup.startswith("read_restart") else (
-        "pair_style disph disph viscosity 1 3 switch balsara\npair_coeff * * 1.6666666666666667")
-    timestep = "" if setup.startswith("read_restart") else "timestep 1e-3"
     # the dump's output times 0.01, 0.02, ...: a few steps of each run land on one
     dump = ("dump snap all custom 1 snap.*.dump id x\ndump_modify snap every/time 0.01" if dumptimes == "yes"
             else "")
-    return f"""
-units lj
-atom_style sph
-atom_modify map array
-{setup}
-{pair}
-fix h all disph/h 40
-fix integrate all sph
-fix dt all disph/dt 0.3 dumptimes {dumptimes}
-compute st all disph/atom
-neighbor 0.02 bin
-neigh_modify every 1 delay 0 check yes
-{timestep}
-{dump}
+    return S.restart_script(setup, "pair_style disph disph viscosity 1 3 switch balsara", f"""{dump}
 thermo_style custom step time dt f_dt pe
 thermo_modify format float %.17g
 thermo 1
 run {steps}
 write_dump all custom final.dump id {' '.join(COLUMNS)} modify sort id format float %.17g
 {tail}
-"""
+""", dt_keywords=f" dumptimes {dumptimes}")
 
 
 def thermo_rows(log):

@@ -235,31 +235,11 @@ def test_alpha_rises_at_a_shock(switch):
     assert alpha[streams].max() < amin + 0.1 * (amax - amin)
 
 
-SCRIPT = """
-units lj
-atom_style sph
-atom_modify map array
-{setup}
-{pair}
-fix h all disph/h 40
-fix integrate all sph
-fix dt all disph/dt 0.3
-compute st all disph/atom alpha
-neighbor 0.02 bin
-neigh_modify every 1 delay 0 check yes
-{timestep}
-run {steps}
+def script(setup, steps, switch, tail=""):
+    return S.restart_script(setup, f"pair_style disph disph {SWITCHES[switch]}", f"""run {steps}
 write_dump all custom final.dump id x y z vx vy vz c_st modify sort id format float %.17g
 {tail}
-"""
-
-
-def script(setup, steps, switch, tail=""):
-    fresh = not setup.startswith("read_restart")
-    return SCRIPT.format(setup=setup, steps=steps, tail=tail,
-                         pair=(f"pair_style disph disph {SWITCHES[switch]}\npair_coeff * * 1.6666666666666667"
-                               if fresh else ""),
-                         timestep="timestep 1e-3" if fresh else "")
+""", st_columns=" alpha")
 
 
 @pytest.fixture(scope="module")
