@@ -78,14 +78,9 @@ def sod_starts_table(records):
             "contact blip | L1(rho) | wall [s] |",
             "| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in sorted(records, key=lambda r: r.n):
-        row = _unavailable_row(r, [r.n, r.start, r.scheme, r.N], 6)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r.n} | {r.start} | {r.scheme} | {r.N} | "
-                    f"{r.star_density:.3f} ({r.rho_star:.3f}) | "
-                    f"{r.star_density / r.rho_star - 1:+.1%} | {r.contact_step:+.1%} | {r.blip:.3f} | "
-                    f"{r.l1_rho:.4f} | {r.wall:.1f} |")
+        rows.append(_row(r, [r.n, r.start, r.scheme, r.N], 6, lambda r: [
+            f"{r.star_density:.3f} ({r.rho_star:.3f})", f"{r.star_density / r.rho_star - 1:+.1%}",
+            f"{r.contact_step:+.1%}", f"{r.blip:.3f}", f"{r.l1_rho:.4f}", f"{r.wall:.1f}"]))
     rows += ["", "Wall times: one MPI rank on a 2-core machine shared with other jobs (indicative only)."]
     return "\n".join(rows)
 
@@ -107,21 +102,24 @@ def convergence_orders(records, keys=("l1_rho", "l1_p", "l1_vx")):
     return out
 
 
-
-
 def _f(value, form="{:.4f}"):
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "-"
     return form.format(value)
 
 
-def _unavailable_row(r, lead, blanks):
-    """The table row of a run that is not applicable or failed: the ``lead``
-    cells, the reason and ``blanks`` empty cells; None for a run with results."""
+def _row(r, lead, blanks, cells):
+    """The table row of the run ``r``: the ``lead`` cells, then what it measured
+    (``cells(r)``); for a run that is not applicable or failed, the reason and
+    ``blanks`` empty cells instead."""
     text = r.not_applicable or r.failed
-    if text is None:
-        return None
-    return "| " + " | ".join([str(c) for c in lead] + [text] + [""] * blanks) + " |"
+    rest = cells(r) if text is None else [text] + [""] * blanks
+    return "| " + " | ".join(str(c) for c in list(lead) + rest) + " |"
+
+
+def _run_cells(r):
+    """The cells of RUN_COLUMNS."""
+    return [r.steps, _f(r.wall, "{:.1f}"), _f(r.energy_error, "{:.1e}")]
 
 
 def _head(text_columns, number_columns):
@@ -139,14 +137,9 @@ def sod_table(records):
                  + RUN_COLUMNS)
     for r in sorted((r for r in records if r.test == "sod"),
                     key=lambda r: (r.variant, r.n, SCHEMES.index(r.scheme))):
-        row = _unavailable_row(r, [r.scheme, r.n, r.N], 7)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r.scheme} | {r.n} | {r.N} | {_f(r.l1_rho)} | {_f(r.l1_p)} | {_f(r.l1_vx)} | "
-                    f"{_f(r.blip, '{:.3f}')} | {_f(r.rarefaction_plateau, '{:.3f}')} "
-                    f"({_f(r.p_star, '{:.3f}')}) | "
-                    f"{r.steps} | {_f(r.wall, '{:.1f}')} | {_f(r.energy_error, '{:.1e}')} |")
+        rows.append(_row(r, [r.scheme, r.n, r.N], 7, lambda r: [
+            _f(r.l1_rho), _f(r.l1_p), _f(r.l1_vx), _f(r.blip, "{:.3f}"),
+            f"{_f(r.rarefaction_plateau, '{:.3f}')} ({_f(r.p_star, '{:.3f}')})"] + _run_cells(r)))
     orders = convergence_orders(records)
     if orders:
         rows += ["", "Observed convergence order (least-squares slope of log L1 against log n_left):", ""]
@@ -161,28 +154,18 @@ def kh_table(records):
     rows = _head(["setup", "scheme"], ["n", "N", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "M(3 tau)/M(0)",
                                        "growth rate / linear"] + RUN_COLUMNS)
     for r in (r for r in records if r.test == "kh"):
-        row = _unavailable_row(r, [r.variant, r.scheme, r.n, r.N], 7)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r.variant} | {r.scheme} | {r.n} | {r.N} | {_f(r.M0)} | "
-                    f"{_f(r.growth_1tau, '{:.2f}')} | {_f(r.growth_2tau, '{:.2f}')} | "
-                    f"{_f(r.growth_3tau, '{:.2f}')} | "
-                    f"{_f(r.growth_rate_measured / r.growth_rate_linear, '{:.2f}')} | {r.steps} | "
-                    f"{_f(r.wall, '{:.1f}')} | {_f(r.energy_error, '{:.1e}')} |")
+        rows.append(_row(r, [r.variant, r.scheme, r.n, r.N], 7, lambda r: [
+            _f(r.M0), _f(r.growth_1tau, "{:.2f}"), _f(r.growth_2tau, "{:.2f}"), _f(r.growth_3tau, "{:.2f}"),
+            _f(r.growth_rate_measured / r.growth_rate_linear, "{:.2f}")] + _run_cells(r)))
     return "\n".join(rows)
 
 
 def mcnally_table(records):
     rows = _head(["scheme"], ["n", "N", "max dev. 0.5<=t<=1.5", "dev. at t=1", "M(1.5) (ref 0.148)"] + RUN_COLUMNS)
     for r in (r for r in records if r.test == "mcnally"):
-        row = _unavailable_row(r, [r.scheme, r.n, r.N], 5)
-        if row:
-            rows.append(row)
-            continue
-        rows.append(f"| {r.scheme} | {r.n} | {r.N} | {_f(100 * r.deviation, '{:.0f}%')} | "
-                    f"{_f(100 * r.deviation_t1, '{:.0f}%')} | {_f(r.M_1_5, '{:.4f}')} | {r.steps} | "
-                    f"{_f(r.wall, '{:.1f}')} | {_f(r.energy_error, '{:.1e}')} |")
+        rows.append(_row(r, [r.scheme, r.n, r.N], 5, lambda r: [
+            _f(100 * r.deviation, "{:.0f}%"), _f(100 * r.deviation_t1, "{:.0f}%"), _f(r.M_1_5, "{:.4f}")]
+            + _run_cells(r)))
     return "\n".join(rows)
 
 
@@ -193,14 +176,9 @@ def square_table(records):
         f"t={t:g}: inside / corners / intruders / v_rms / L1(P-2.5)" for t in times] + RUN_COLUMNS) + " |"
     rows = [head, "| --- | --- | ---: | ---: | " + " | ".join("---" for _ in times) + " | ---: | ---: | ---: |"]
     for r in recs:
-        row = _unavailable_row(r, [r.variant, r.scheme, r.n, r.N], len(times) + 2)
-        if row:
-            rows.append(row)
-            continue
-        cells = [f"{s.inside_fraction:.3f} / {s.corner_retention:.2f} / {s.outer_intruders} / {s.v_rms:.4f} / "
-                 f"{s.p_l1:.4f}" for s in map(r.at, times)]
-        rows.append(f"| {r.variant} | {r.scheme} | {r.n} | {r.N} | " + " | ".join(cells)
-                    + f" | {r.steps} | {_f(r.wall, '{:.1f}')} | {_f(r.energy_error, '{:.1e}')} |")
+        rows.append(_row(r, [r.variant, r.scheme, r.n, r.N], len(times) + 2, lambda r: [
+            f"{s.inside_fraction:.3f} / {s.corner_retention:.2f} / {s.outer_intruders} / {s.v_rms:.4f} / "
+            f"{s.p_l1:.4f}" for s in map(r.at, times)] + _run_cells(r)))
     return "\n".join(rows)
 
 
