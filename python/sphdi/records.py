@@ -30,10 +30,10 @@ def kind(cls):
     return cls
 
 
-def measured(label, default=None):
+def measured(label):
     """A measured field and the name the table prints for it (a format string
     over the record's fields: ``"blip t={t_end:g}"``); None = not measured."""
-    return dataclasses.field(default=default, metadata={"label": label})
+    return dataclasses.field(default=None, metadata={"label": label})
 
 
 def transient():
@@ -41,15 +41,11 @@ def transient():
     return dataclasses.field(default=None, repr=False, compare=False, metadata={"transient": True})
 
 
-def _fields(record):
-    return dataclasses.fields(record)
-
-
 def as_dict(record):
     """The JSON form of a record: its kind and every field that is not transient
     (a list of records, such as the states of :class:`Square`, as their JSON forms)."""
     out = {"kind": record.KIND}
-    for f in _fields(record):
+    for f in dataclasses.fields(record):
         if not f.metadata.get("transient"):
             value = getattr(record, f.name)
             if isinstance(value, list):
@@ -112,8 +108,8 @@ class Envelope:
 
     def numbers(self):
         """{the name the table prints: value} of the measured fields, in the table's order."""
-        values = {f.name: getattr(self, f.name) for f in _fields(self)}
-        return {f.metadata["label"].format(**values): values[f.name] for f in _fields(self)
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        return {f.metadata["label"].format(**values): values[f.name] for f in dataclasses.fields(self)
                 if "label" in f.metadata and values[f.name] is not None}
 
 
