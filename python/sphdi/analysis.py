@@ -363,6 +363,15 @@ def energy_error(thermo):
     return float(np.max(np.abs(e - e[0])) / abs(e[0]))
 
 
+def energy_change(thermo):
+    """(E_end - E_0) / |E_0| of kinetic + thermal energy over the thermo output
+    (NaN with fewer than two rows): the energy error of the standard tests."""
+    e = thermo.get("etotal") if thermo else None
+    if e is None or len(e) < 2:
+        return float("nan")
+    return float((e[-1] - e[0]) / abs(e[0]))
+
+
 def nearest_neighbor_distance(snapshot, scene):
     """Distance of every particle of a dump to its nearest neighbor (periodic box of ``scene``)."""
     tree, pos, _ = _periodic_tree(snapshot, scene)

@@ -109,13 +109,6 @@ def describe_options(scheme, options, dimension):
     return text + (f", {options.extra_pair}" if options.extra_pair else "")
 
 
-def _energy_error(result):
-    e = result.thermo.get("etotal")
-    if e is None or len(e) < 2:
-        return float("nan")
-    return float((e[-1] - e[0]) / abs(e[0]))
-
-
 class RunFailed(Exception):
     """A LAMMPS run of the validation stopped with an error."""
 
@@ -161,7 +154,7 @@ def _run_fields(cls, variant, scene, scheme, n, res=None, options=None):
     if options is not None and res is not None:
         fields["options"] = describe_options(scheme, options, scene.dimension)
     if res is not None:
-        fields.update(wall=float(res.wall), steps=int(res.steps), energy_error=_energy_error(res),
+        fields.update(wall=float(res.wall), steps=int(res.steps), energy_error=analysis.energy_change(res.thermo),
                       workdir=str(res.workdir))
     return fields
 

@@ -215,3 +215,14 @@ def test_square_metrics_initial_and_perturbed():
     assert met["corner_retention"] < 0.5
     assert met["outer_intruders"] == np.count_nonzero(intruders)
     assert met["p_l1"] == pytest.approx(0.1 * np.mean(inner))
+
+
+def test_energy_error_and_change_of_a_thermo_series():
+    """energy_error: the largest |E(t) - E(0)| / E(0) over the run; energy_change:
+    the signed (E_end - E_0) / |E_0| of the standard tests' tables; NaN without a series."""
+    thermo = {"etotal": np.array([2.0, 2.5, 1.5])}
+    assert analysis.energy_error(thermo) == 0.25
+    assert analysis.energy_change(thermo) == -0.25
+    assert analysis.energy_change({"etotal": np.array([-4.0, -3.0])}) == 0.25
+    assert np.isnan(analysis.energy_change({"etotal": np.array([1.0])}))
+    assert np.isnan(analysis.energy_change({})) and np.isnan(analysis.energy_error({}))
