@@ -31,6 +31,7 @@ add_library(sphdiplugin MODULE
   src/SPH-DI/pair_grav_long.cpp
   src/SPH-DI/fix_disph_h.cpp
   src/SPH-DI/fix_disph_dt.cpp
+  src/SPH-DI/fix_disph_kdk.cpp
   src/SPH-DI/fix_disph_cosmo.cpp
   src/SPH-DI/sphdi_cosmology.cpp
   src/SPH-DI/compute_disph_atom.cpp

@@ -6,6 +6,7 @@ environment's ``lmp`` whose log is followed: a progress bar of the simulated tim
 and the LAMMPS warnings, each printed once with its count.  Schemes:
 
 - ``disph``:        pair_style disph disph  + fix disph/h + fix sph + fix disph/dt
+                    (or, with Options.integrator, fix disph/kdk: time bins)
 - ``ssph``:         pair_style disph ssph   (the same, standard grad-h SPH)
 - ``sph/idealgas``: LAMMPS' SPH package, hybrid/overlay sph/rhosum 1 sph/idealgas,
                     one kernel cutoff per type pair, a fixed time step.
@@ -70,6 +71,11 @@ class Options:
     extra_thermo : str
         Thermo quantities appended to the thermo row (e.g. "f_h[8] f_h[9]",
         fix disph/h's timers); :func:`parse_thermo` reads the leading columns.
+    integrator : str or None
+        None: fix sph with fix disph/dt (pair disph); else fix disph/kdk with these
+        keywords after its cfl and tend (e.g. "bins 8 limiter 2", or "" for one
+        step for all particles). Its fix ID is ``integrate`` (f_integrate[1] counts
+        the particle-updates).
     """
 
     nngb: float = None
@@ -86,6 +92,7 @@ class Options:
     progress: bool = None
     steps: int = None
     extra_thermo: str = ""
+    integrator: str = None
 
 
 @dataclasses.dataclass
@@ -197,9 +204,13 @@ def _scheme_block(scene, scheme, options, t_end=None):
             from . import gravity
 
             pairs = gravity.pair_block(gravity.disph_substyle(scheme, keywords), gammas, options.gravity)
+        tend = "" if t_end is None else f" tend {_num(t_end)}"
+        if options.integrator is None:
+            integrate = f"fix integrate all sph\nfix dt all disph/dt {options.cfl}{tend}"
+        else:
+            integrate = f"fix integrate all disph/kdk cfl {options.cfl}{tend} {options.integrator}"
         return f"""{pairs}fix h all disph/h {neighbors} {options.extra_fix_h}
-fix integrate all sph
-fix dt all disph/dt {options.cfl}{"" if t_end is None else f" tend {_num(t_end)}"}
+{integrate}
 compute st all disph/atom
 timestep {_num(0.1 * h0)}
 neighbor {_num(0.25 * h0)} bin

@@ -1,15 +1,16 @@
 /* SPH-DI fix disph/cosmo. See doc/fix_disph_cosmo.rst for the equations.
 
-   One step from t_n to t_n+1 = t_n + dt (a_n, a_half = a(t_n + dt/2), a_n+1):
+   The kick-drift-kick of fix disph/kdk (fix_disph_kdk.cpp), one step for all
+   particles, with the factors of the expanding background: over a step from t_n to
+   t_n+1 = t_n + dt (a_n, a_half = a(t_n + dt/2), a_n+1)
      w = a_n v_n + f_n/m K(t_n, t_half)          K = int dt/a (gravity kick factor)
      x += w D(t_n, t_n+1)                        D = int dt/a^2 (drift factor)
      esph_n+1 = esph_n + desph_n K(t_n, t_n+1)     predicted for the forces at t_n+1
      ... forces at t_n+1 ...
      v_n+1 = [w + f_n+1/m K(t_half, t_n+1)] / a_n+1
-     esph_n+1 += (desph_n+1 - desph_n) K(t_half, t_n+1)
-   so esph_n+1 = esph_n + desph_n K(t_n, t_half) + desph_n+1 K(t_half, t_n+1) as in a
-   kick-drift-kick, but the forces at t_n+1 see the energy predicted there (fix sph
-   gives them the energy of t_half, which makes the step first order).
+     esph_n+1 = esph_n + desph_n K(t_n, t_half) + desph_n+1 K(t_half, t_n+1)
+   as in a kick-drift-kick, but the forces at t_n+1 see the energy predicted there
+   (fix sph gives them the energy of t_half, which makes the step first order).
    f and desph are what pair disph, the gravity pair style and kspace sum: the
    comoving gravity force is kicked with K exactly; pair disph scales its pressure
    force, viscous force and viscous heating by the ratios of their own factors to K
@@ -22,14 +23,10 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
-#include "fix_disph_h.h"
 #include "force.h"
-#include "memory.h"
 #include "modify.h"
-#include "output.h"
 #include "pair.h"
 #include "pair_disph.h"
-#include "timer.h"
 #include "update.h"
 #include "utils.h"
 
@@ -37,11 +34,9 @@
 #include <cstring>
 
 using namespace LAMMPS_NS;
-using namespace FixConst;
 
 namespace {
-constexpr double PI     = 3.14159265358979323846;
-constexpr double BIG_DT = 1.0e300;
+constexpr double PI = 3.14159265358979323846;
 // the end counts as reached within this relative distance in a
 constexpr double END_TOL = 1.0e-12;
 // the box's mean density must match Omega_m rho_crit to this relative accuracy
@@ -49,11 +44,9 @@ constexpr double DENSITY_TOL = 1.0e-3;
 }    // namespace
 
 FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), H0(0.0), omega_m(1.0), omega_lambda(0.0), omega_r(0.0), a_begin(0.0),
-    a_end(0.0), dlna_max(0.01), cfl(0.3), accel_eta(0.0), soft_max(0.0), gamma(5.0 / 3.0),
-    a_now(0.0), t_now(0.0), a_half(0.0), a_next(0.0), t_next(0.0), kick_first(0.0),
-    kick_second(0.0), drift(0.0), dlna_last(0.0), reached_end(false), stopped_run(false),
-    fix_h(nullptr), softening(nullptr), desph_prev(nullptr)
+    FixDISPHKDK(lmp, narg, arg, Derived()), H0(0.0), omega_m(1.0), omega_lambda(0.0), omega_r(0.0),
+    a_begin(0.0), a_end(0.0), dlna_max(0.01), soft_max(0.0), gamma(5.0 / 3.0), a_now(0.0),
+    a_next(0.0), dlna_last(0.0)
 {
   int iarg = 3;
   while (iarg < narg) {
@@ -86,22 +79,20 @@ FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
       dlna_max = number();
       if (!(dlna_max > 0.0 && dlna_max <= 1.0))
         error->all(FLERR, "Fix disph/cosmo: dlna must be in (0,1], got {}", val);
-    } else if (kw == "cfl") {
-      cfl = number();
-      if (!(cfl >= 0.0 && cfl <= 1.0))
-        error->all(FLERR, "Fix disph/cosmo: cfl must be in [0,1] (0: no CFL limit), got {}", val);
-    } else if (kw == "accel") {
-      accel_eta = number();
-      if (!(accel_eta > 0.0))
-        error->all(FLERR, "Fix disph/cosmo: accel ETA must be > 0, got {}", val);
     } else if (kw == "softmax") {
       soft_max = number();
       if (!(soft_max > 0.0)) error->all(FLERR, "Fix disph/cosmo: softmax must be > 0, got {}", val);
-    } else {
+    } else if (!parse_keyword(kw, val, false)) {
       error->all(FLERR, "Fix disph/cosmo: unknown keyword '{}'", kw);
     }
     iarg += nval + 1;
   }
+  // one step for all: pair disph's comoving factors belong to one interval
+  if (max_bin > 0)
+    error->all(FLERR,
+               "Fix disph/cosmo: bins {} is not available (pair disph scales its forces with "
+               "the factors of one step for all particles); use fix disph/kdk for time bins",
+               max_bin);
   if (!(H0 > 0.0)) error->all(FLERR, "Fix disph/cosmo: keyword H0 is required");
   if (!(a_begin > 0.0)) error->all(FLERR, "Fix disph/cosmo: keyword begin (a or z) is required");
   if (!(a_end > 0.0)) error->all(FLERR, "Fix disph/cosmo: keyword end (a or z) is required");
@@ -114,55 +105,14 @@ FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
     error->all(FLERR, "Fix disph/cosmo: {}", e.what());
   }
 
-  a_now = a_begin;
-  t_now = cosmo->time(a_now);
-  // the LAMMPS time is the cosmic time
-  update->atime     = t_now;
+  a_now = a_next = a_begin;
+  // the LAMMPS time is the cosmic time; the run ends at that of a_end
+  update->atime     = cosmo->time(a_now);
   update->atimestep = update->ntimestep;
-
-  grow_arrays(atom->nmax);
-  atom->add_callback(Atom::GROW);
-
-  time_integrate      = 1;
-  restart_global      = 1;
-  scalar_flag         = 1;
-  vector_flag         = 1;
-  size_vector         = 5;
-  extscalar           = 0;
-  extvector           = 0;
-  global_freq         = 1;
-  dynamic_group_allow = 0;
-  maxexchange         = 1;
-}
-
-FixDISPHCosmo::~FixDISPHCosmo()
-{
-  atom->delete_callback(id, Atom::GROW);
-  memory->destroy(desph_prev);
-}
-
-/* the energy rate of the first half kick, kept to the end of the step (atoms may
-   migrate in between) */
-void FixDISPHCosmo::grow_arrays(int nmax)
-{
-  memory->grow(desph_prev, nmax, "disph/cosmo:desph_prev");
-}
-
-void FixDISPHCosmo::copy_arrays(int i, int j, int)
-{
-  desph_prev[j] = desph_prev[i];
-}
-
-int FixDISPHCosmo::pack_exchange(int i, double *buf)
-{
-  buf[0] = desph_prev[i];
-  return 1;
-}
-
-int FixDISPHCosmo::unpack_exchange(int nlocal, double *buf)
-{
-  desph_prev[nlocal] = buf[0];
-  return 1;
+  has_tend          = true;
+  tend              = cosmo->time(a_end);
+  size_vector       = 5 + NVECTOR;
+  register_callbacks();
 }
 
 /* begin|end a VALUE or begin|end z VALUE */
@@ -182,11 +132,6 @@ double FixDISPHCosmo::scale_factor_keyword(const char *kind, const char *value, 
   return 0.0;
 }
 
-int FixDISPHCosmo::setmask()
-{
-  return INITIAL_INTEGRATE | FINAL_INTEGRATE | END_OF_STEP;
-}
-
 void FixDISPHCosmo::init()
 {
   if (domain->dimension != 3)
@@ -201,14 +146,7 @@ void FixDISPHCosmo::init()
                "Fix disph/cosmo needs units lj, with the astrophysical units of its doc page "
                "(e.g. Mpc, 1e10 Msun, km/s), got units {}",
                update->unit_style);
-  for (const char *other : {"^sph$", "^sph/stationary$", "^disph/dt$", "^nve", "^nvt", "^npt"})
-    if (!modify->get_fix_by_style(other).empty())
-      error->all(FLERR,
-                 "Fix disph/cosmo integrates the particles and sets the time step itself: remove "
-                 "fix {}",
-                 modify->get_fix_by_style(other)[0]->style);
-  if (modify->get_fix_by_style("^disph/cosmo$").size() != 1)
-    error->all(FLERR, "Fix disph/cosmo: only one fix disph/cosmo may be defined");
+  FixDISPHKDK::init();
 
   // the gas: one adiabatic index (the a-scalings of the SPH terms depend on it); the
   // gas types are those with a pair disph coefficient (dark matter has none)
@@ -227,24 +165,10 @@ void FixDISPHCosmo::init()
             gamma, first, pair->gamma_of(t), t);
     }
   }
-  fix_h      = nullptr;
-  auto fixes = modify->get_fix_by_style("^disph/h$");
-  if (!fixes.empty()) {
-    fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
-    if (cfl > 0.0) fix_h->request_signal_velocity();
-  }
-
-  softening = nullptr;
-  int dim   = -1;
-  if (force->pair) {
-    auto *soft = static_cast<double **>(force->pair->extract("softening", dim));
-    if (soft && dim == 2) softening = soft;
-  }
-  if ((soft_max > 0.0 || accel_eta > 0.0) && !softening)
+  if (soft_max > 0.0 && !softening)
     error->all(FLERR,
-               "Fix disph/cosmo: keyword {} needs a gravity pair style with a softening "
-               "length (grav/cut or grav/long)",
-               soft_max > 0.0 ? "softmax" : "accel");
+               "Fix disph/cosmo: keyword softmax needs a gravity pair style with a softening "
+               "length (grav/cut or grav/long)");
   // the comoving softening lengths as given (kept from the first run: later runs
   // find the values this fix has set)
   if (softening && softening_comoving.empty()) {
@@ -257,6 +181,7 @@ void FixDISPHCosmo::init()
   // the forces of the setup are used over the first half step (of Delta ln a =
   // dlna: the CFL limit is not known before them)
   factors.active     = true;
+  const double t_now = cosmo->time(a_now);
   const double a_try = std::min(a_now * std::exp(dlna_max), a_end);
   const double dt    = std::max(cosmo->time(a_try) - t_now, 0.0);
   const double a_hi  = dt > 0.0 ? cosmo->scale_factor(t_now + 0.5 * dt) : a_now;
@@ -288,109 +213,52 @@ void FixDISPHCosmo::check_consistency()
                density, omega_m, expected / omega_m, H0, *G);
 }
 
-void FixDISPHCosmo::setup(int)
+/* the scale factor at a tick of the present sub-step (the planned end is a_end
+   exactly when the step lands there) */
+double FixDISPHCosmo::scale_factor_at(IntTime n)
 {
-  reached_end = a_now >= a_end * (1.0 - END_TOL);
-  if (reached_end) {
-    if (comm->me == 0)
-      error->warning(FLERR,
-                     "Fix disph/cosmo: the scale factor {} is already at the end {}: no step",
-                     a_now, a_end);
-    stop_run();
-    return;
-  }
-  schedule_step();
+  if (n == now_tick()) return a_now;
+  if (n == next_tick()) return a_next;
+  const double t = time_at(n);
+  auto found     = scale_factors.find(t);
+  if (found != scale_factors.end()) return found->second;
+  const double a = cosmo->scale_factor(t);
+  scale_factors.emplace(t, a);
+  return a;
 }
 
-/* the coming step: its length (the limits of choose_dt), its scale factors and
-   kick factors, and a thermo line when it ends the run */
-void FixDISPHCosmo::schedule_step()
+double FixDISPHCosmo::kick_factor(IntTime lo, IntTime hi)
 {
-  const double dt = choose_dt();
-  plan_step(dt);
-  set_dt(dt);
-  if (a_next == a_end) thermo_at_end();
+  return cosmo->gravity_kick_factor(scale_factor_at(lo), scale_factor_at(hi));
 }
 
-/* the run ends after the coming step: a thermo line for it (LAMMPS would print
-   the last one at the last step of the run command), with its energies tallied */
-void FixDISPHCosmo::thermo_at_end()
+double FixDISPHCosmo::drift_factor(IntTime lo, IntTime hi)
 {
-  const bigint last = update->ntimestep + 1;
-  if (output->next_thermo > last) {
-    output->next_thermo = last;
-    output->next        = std::min(output->next, last);
-    modify->addstep_compute(last);
-  }
+  return cosmo->drift_factor(scale_factor_at(lo), scale_factor_at(hi));
 }
 
-/* the largest step allowed at (a_now, t_now): Delta ln a <= dlna, the physical CFL
-   limit cfl min_i 2 a h_i / v_sig,i (h comoving, v_sig physical), the acceleration
-   limit, landing on the end */
-double FixDISPHCosmo::choose_dt()
+/* Delta ln a <= dlna */
+double FixDISPHCosmo::bound_full_step(double dt)
 {
-  double a_try = a_now * std::exp(dlna_max);
-  double dt    = cosmo->time(a_try) - t_now;
-  if (fix_h && cfl > 0.0) {
-    double local       = BIG_DT, global;
-    const double *h    = fix_h->h;
-    const double *vsig = fix_h->signal_velocity;
-    for (int i = 0; i < atom->nlocal; i++)
-      if ((atom->mask[i] & groupbit) && vsig[i] > 0.0)
-        local = std::min(local, cfl * 2.0 * a_now * h[i] / vsig[i]);
-    MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, world);
-    if (global < dt) {
-      dt    = global;
-      a_try = cosmo->scale_factor(t_now + dt);
-    }
-  }
-  if (softening && accel_eta > 0.0) {
-    // the N-body criterion in physical units: dt_i = ETA sqrt(eps_i / |g_i|) with the
-    // physical softening a eps_i and the physical acceleration of the summed force
-    // (dw/dt = f/(m a), so |g| = |f| / (m a^2)): dt_i = ETA sqrt(eps_i a^3 m / |f|)
-    double local    = BIG_DT, global;
-    double **f      = atom->f;
-    const int *type = atom->type;
-    for (int i = 0; i < atom->nlocal; i++) {
-      if (!(atom->mask[i] & groupbit)) continue;
-      const double m = atom->rmass_flag ? atom->rmass[i] : atom->mass[type[i]];
-      const double fmag =
-          force->ftm2v * std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
-      const double eps = softening[type[i]][type[i]];
-      if (fmag > 0.0 && eps > 0.0)
-        local = std::min(local, accel_eta * std::sqrt(eps * a_now * a_now * a_now * m / fmag));
-    }
-    MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MIN, world);
-    if (global < dt) {
-      dt    = global;
-      a_try = cosmo->scale_factor(t_now + dt);
-    }
-  }
-  const double t_end     = cosmo->time(a_end);
-  const double remaining = t_end - t_now;
-  if (a_try >= a_end || remaining <= dt) {
-    a_next = a_end;
-    return remaining;
-  }
-  // two equal steps rather than a sliver at the end
-  if (remaining < 2.0 * dt) {
-    dt    = 0.5 * remaining;
-    a_try = cosmo->scale_factor(t_now + dt);
-  }
-  a_next = a_try;
-  return dt;
+  return std::min(dt, cosmo->time(a_now * std::exp(dlna_max)) - time_at(now_tick()));
 }
 
-/* the factors of the step from (a_now, t_now) to a_next = a(t_now + dt) */
-void FixDISPHCosmo::plan_step(double dt)
+/* the scale factor at the end of the sub-step, and the factors of the forces there,
+   which are used from the middle of this step to half a step (of this size) later */
+void FixDISPHCosmo::substep_planned(IntTime now, IntTime next)
 {
-  t_next      = t_now + dt;
-  a_half      = cosmo->scale_factor(t_now + 0.5 * dt);
-  kick_first  = cosmo->gravity_kick_factor(a_now, a_half);
-  kick_second = cosmo->gravity_kick_factor(a_half, a_next);
-  drift       = cosmo->drift_factor(a_now, a_next);
-  // the forces at a_next are used from a_half to half a step (of this size) later
-  set_force_factors(a_next, a_half, cosmo->scale_factor(t_next + 0.5 * dt));
+  scale_factors.clear();
+  const double t_next = time_at(next);
+  a_next              = lands_on_end() && next == TICKS ? a_end : cosmo->scale_factor(t_next);
+  const double dt     = t_next - time_at(now);
+  set_force_factors(a_next, cosmo->scale_factor(time_at(now) + 0.5 * dt),
+                    cosmo->scale_factor(t_next + 0.5 * dt));
+}
+
+void FixDISPHCosmo::substep_done()
+{
+  dlna_last = std::log(a_next / a_now);
+  a_now     = a_next;
 }
 
 /* what pair disph and fix disph/h need for forces at a_force, which are kicked over
@@ -419,104 +287,22 @@ void FixDISPHCosmo::set_force_factors(double a_force, double a_lo, double a_hi)
   }
 }
 
-/* the protocol of fix dt/reset; the LAMMPS time is set to the cosmic time t_now */
-void FixDISPHCosmo::set_dt(double dt)
+bool FixDISPHCosmo::at_end() const
 {
-  update->atime      = t_now;
-  update->atimestep  = update->ntimestep;
-  update->dt         = dt;
-  update->dt_default = 0;
-  if (force->pair) force->pair->reset_dt();
-  for (auto &ifix : modify->get_fix_list()) ifix->reset_dt();
-  output->reset_dt();
+  return a_now >= a_end * (1.0 - END_TOL);
 }
 
-void FixDISPHCosmo::initial_integrate(int)
+void FixDISPHCosmo::report_end(bool at_setup)
 {
-  double **x          = atom->x;
-  double **v          = atom->v;
-  double **f          = atom->f;
-  double **vest       = atom->vest;
-  double *esph        = atom->esph;
-  const double *desph = atom->desph;
-  const int *mask     = atom->mask;
-  // the gas (the group of fix disph/h) also has vest and esph; dark matter x and v only
-  const bool sph          = fix_h && atom->esph_flag && atom->vest_flag;
-  const double k1         = kick_first * force->ftm2v;
-  const double k12        = (kick_first + kick_second) * force->ftm2v;
-  const double inv_a_next = 1.0 / a_next;
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double minv = 1.0 / (atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]]);
-    const bool gas    = sph && fix_h->is_gas(i);
-    for (int k = 0; k < 3; k++) {
-      const double w0 = a_now * v[i][k];
-      const double w  = w0 + k1 * minv * f[i][k];
-      // the peculiar velocity predicted at a_next for the SPH forces (as fix sph)
-      if (gas) vest[i][k] = (w0 + k12 * minv * f[i][k]) * inv_a_next;
-      x[i][k] += w * drift;
-      v[i][k] = w * inv_a_next;
-    }
-    // the energy at t_n+1 predicted for the forces there (as vest), completed by
-    // final_integrate with the rate of the new forces
-    if (gas) {
-      desph_prev[i] = desph[i];
-      esph[i] += k12 * desph[i];
-    }
-  }
-}
-
-void FixDISPHCosmo::final_integrate()
-{
-  double **v          = atom->v;
-  double **f          = atom->f;
-  double *esph        = atom->esph;
-  const double *desph = atom->desph;
-  const int *mask     = atom->mask;
-  const bool sph      = fix_h && atom->esph_flag;
-  const double k2     = kick_second * force->ftm2v / a_next;
-  const double k2e    = kick_second * force->ftm2v;
-  for (int i = 0; i < atom->nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-    const double minv = 1.0 / (atom->rmass_flag ? atom->rmass[i] : atom->mass[atom->type[i]]);
-    for (int k = 0; k < 3; k++) v[i][k] += k2 * minv * f[i][k];
-    if (sph && fix_h->is_gas(i)) esph[i] += k2e * (desph[i] - desph_prev[i]);
-  }
-}
-
-void FixDISPHCosmo::end_of_step()
-{
-  dlna_last = std::log(a_next / a_now);
-  a_now     = a_next;
-  t_now     = t_next;
-  if (a_now >= a_end * (1.0 - END_TOL)) {
-    reached_end       = true;
-    update->atime     = t_now;
-    update->atimestep = update->ntimestep;
-    if (comm->me == 0)
-      utils::logmesg(lmp,
-                     "Fix disph/cosmo: reached a = {:.10g} (z = {:.10g}) at step {}: run "
-                     "stopped\n",
-                     a_now, 1.0 / a_now - 1.0, update->ntimestep);
-    stop_run();
-    return;
-  }
-  schedule_step();
-}
-
-/* end the run after this step, as fix halt does (the timeout flag of the run loop) */
-void FixDISPHCosmo::stop_run()
-{
-  timer->force_timeout();
-  stopped_run = true;
-}
-
-/* the flag would end every later run at once: restore it (a timeout the user set
-   with the timer command keeps its original value) */
-void FixDISPHCosmo::post_run()
-{
-  if (stopped_run) timer->reset_timeout();
-  stopped_run = false;
+  if (comm->me != 0) return;
+  if (at_setup)
+    error->warning(FLERR, "Fix disph/cosmo: the scale factor {} is already at the end {}: no step",
+                   a_now, a_end);
+  else
+    utils::logmesg(lmp,
+                   "Fix disph/cosmo: reached a = {:.10g} (z = {:.10g}) at step {}: run "
+                   "stopped\n",
+                   a_now, 1.0 / a_now - 1.0, update->ntimestep);
 }
 
 double FixDISPHCosmo::compute_scalar()
@@ -524,14 +310,15 @@ double FixDISPHCosmo::compute_scalar()
   return a_now;
 }
 
-/* a, z, cosmic time, H, Delta ln a of the last step */
+/* a, z, cosmic time, H, Delta ln a of the last step, then those of fix disph/kdk */
 double FixDISPHCosmo::compute_vector(int n)
 {
   if (n == 0) return a_now;
   if (n == 1) return 1.0 / a_now - 1.0;
-  if (n == 2) return t_now;
+  if (n == 2) return time_at(now_tick());
   if (n == 3) return cosmo->hubble(a_now);
-  return dlna_last;
+  if (n == 4) return dlna_last;
+  return FixDISPHKDK::compute_vector(n - 5);
 }
 
 void *FixDISPHCosmo::extract(const char *name, int &dim)
@@ -543,22 +330,17 @@ void *FixDISPHCosmo::extract(const char *name, int &dim)
   return nullptr;
 }
 
-void FixDISPHCosmo::write_restart(FILE *fp)
+void FixDISPHCosmo::save_extra(std::vector<double> &list) const
 {
-  if (comm->me != 0) return;
-  const double state = a_now;
-  const int size     = sizeof(double);
-  fwrite(&size, sizeof(int), 1, fp);
-  fwrite(&state, sizeof(double), 1, fp);
+  list.push_back(a_now);
+  list.push_back(dlna_last);
 }
 
-void FixDISPHCosmo::restart(char *buf)
+void FixDISPHCosmo::restore_extra(const char *buf)
 {
-  double state;
-  std::memcpy(&state, buf, sizeof(double));
-  a_now = state;
-  t_now = cosmo->time(a_now);
-  // the constructor set the LAMMPS time to the begin: back to the restart's
-  update->atime     = t_now;
-  update->atimestep = update->ntimestep;
+  double extra[2];
+  std::memcpy(extra, buf, sizeof(extra));
+  a_now     = extra[0];
+  a_next    = a_now;
+  dlna_last = extra[1];
 }

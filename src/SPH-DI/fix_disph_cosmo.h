@@ -18,70 +18,57 @@ FixStyle(disph/cosmo,FixDISPHCosmo);
 #  ifndef SPHDI_FIX_DISPH_COSMO_H
 #    define SPHDI_FIX_DISPH_COSMO_H
 
-#    include "fix.h"
+#    include "fix_disph_kdk.h"
 #    include "sphdi_cosmology.h"
 
+#    include <map>
 #    include <memory>
 #    include <vector>
 
 namespace LAMMPS_NS {
 
-class FixDISPHH;
-
-class FixDISPHCosmo : public Fix {
+class FixDISPHCosmo : public FixDISPHKDK {
  public:
   FixDISPHCosmo(class LAMMPS *, int, char **);
-  ~FixDISPHCosmo() override;
-  int setmask() override;
   void init() override;
-  void setup(int) override;
-  void initial_integrate(int) override;
-  void final_integrate() override;
-  void end_of_step() override;
-  void post_run() override;
   double compute_scalar() override;
   double compute_vector(int) override;
   void *extract(const char *, int &) override;
-  void write_restart(FILE *) override;
-  void restart(char *) override;
-  void grow_arrays(int) override;
-  void copy_arrays(int, int, int) override;
-  int pack_exchange(int, double *) override;
-  int unpack_exchange(int, double *) override;
+
+ protected:
+  // the kick-drift-kick of fix disph/kdk with the factors of the expanding background
+  double kick_factor(IntTime lo, IntTime hi) override;
+  double drift_factor(IntTime lo, IntTime hi) override;
+  double velocity_scale(IntTime n) override { return scale_factor_at(n); }
+  double acceleration_scale() const override { return a_now * a_now * a_now; }
+  double bound_full_step(double dt) override;
+  void substep_planned(IntTime now, IntTime next) override;
+  void substep_done() override;
+  void report_end(bool at_setup) override;
+  bool at_end() const override;
+  void save_extra(std::vector<double> &) const override;
+  void restore_extra(const char *) override;
 
  private:
   std::unique_ptr<SPHDI::Cosmology> cosmo;
   double H0, omega_m, omega_lambda, omega_r;
   double a_begin, a_end;
-  double dlna_max;     // largest change of ln a per step
-  double cfl;          // Courant number of the physical CFL limit (0: none)
-  double accel_eta;    // ETA of the acceleration limit (0: none)
-  double soft_max;     // largest physical gravitational softening (0: none)
-  double gamma;        // the one adiabatic index of the gas
+  double dlna_max;    // largest change of ln a per step
+  double soft_max;    // largest physical gravitational softening (0: none)
+  double gamma;       // the one adiabatic index of the gas
 
-  // the state at the start of the step and the step planned from it
-  double a_now, t_now;
-  double a_half, a_next, t_next;
-  double kick_first, kick_second, drift;    // int dt/a, int dt/a, int dt/a^2
-  double dlna_last;
-  bool reached_end;
-  bool stopped_run;    // this fix ended the run through the timeout flag
+  double a_now;        // the scale factor of the present tick
+  double a_next;       // of the end of the planned sub-step
+  double dlna_last;    // Delta ln a of the last step
   SPHDI::ComovingFactors factors;
+  std::map<double, double> scale_factors;    // a(t) of the times of this sub-step
 
-  FixDISPHH *fix_h;
-  double **softening;                        // of the gravity pair style (nullptr: none)
   std::vector<double> softening_comoving;    // the values given, per type pair
-  double *desph_prev;                        // desph of the first half kick, per atom
 
   double scale_factor_keyword(const char *kind, const char *value, const char *keyword);
+  double scale_factor_at(IntTime n);
   void check_consistency();
-  double choose_dt();
-  void plan_step(double dt);
   void set_force_factors(double a_force, double a_lo, double a_hi);
-  void set_dt(double dt);
-  void stop_run();
-  void thermo_at_end();
-  void schedule_step();    // choose_dt, plan_step, set_dt (and thermo_at_end) of the coming step
 };
 
 }    // namespace LAMMPS_NS

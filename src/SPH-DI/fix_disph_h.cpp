@@ -989,16 +989,20 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
 double FixDISPHH::local_courant_limit(int nlocal, double courant_number) const
 {
   double limit = NO_COURANT_LIMIT;
-  for (int i = 0; i < nlocal; i++) {
-    const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
-    if (vsig > 0.0) limit = std::min(limit, courant_number * Kernel::support * h[i] / vsig);
-  }
-  // comoving run: the physical support a 2h over the physical signal velocity
-  // (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities)
-  const SPHDI::ComovingFactors &cf = pair->comoving();
-  if (cf.active && limit < NO_COURANT_LIMIT)
-    limit *= want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale;
+  for (int i = 0; i < nlocal; i++) limit = std::min(limit, courant_limit(i, courant_number));
   return limit;
+}
+
+/* comoving run: the physical support a 2h over the physical signal velocity
+   (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities) */
+double FixDISPHH::courant_limit(int i, double courant_number) const
+{
+  const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
+  if (!(vsig > 0.0)) return NO_COURANT_LIMIT;
+  const double limit               = courant_number * Kernel::support * h[i] / vsig;
+  const SPHDI::ComovingFactors &cf = pair->comoving();
+  if (!cf.active) return limit;
+  return limit * (want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale);
 }
 
 void FixDISPHH::check_time_step(double global_limit)

@@ -85,6 +85,9 @@ class FixDISPHH : public Fix {
   // signal velocity
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
+  // the Courant limit C 2h_i/v_sig,i of one particle (fix disph/kdk's step of each
+  // particle), physical in a comoving run; NO_COURANT_LIMIT without a signal velocity
+  double courant_limit(int i, double courant_number = 1.0) const;
 
   // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
   double *h;            // smoothing length (persistent, migrates, restart)

@@ -326,8 +326,9 @@ void PairDISPH::compute(int eflag, int vflag)
   // which is the one the kinetic energy of the same thermo line belongs to.
   // (A setup that continues an earlier run computes with that run's half-step esph.)
   if (eflag_either) {
-    // (fix disph/cosmo predicts esph to the end of the step instead)
-    const double half_dt = update->setupflag || cosmo ? 0.0 : 0.5 * update->dt * force->ftm2v;
+    // (fix disph/kdk and disph/cosmo predict esph to the end of the step instead)
+    const double half_dt = update->setupflag || energy_predicted ? 0.0
+                                                                 : 0.5 * update->dt * force->ftm2v;
     const bool continues = fix_h->setup_continues();
     for (int i = 0; i < nlocal; i++) {
       const double e = continues ? fix_h->end_of_step_esph(i) : esph[i] + half_dt * desph[i];
@@ -612,6 +613,8 @@ void PairDISPH::init_style()
                "kinetic energy and accelerations would not match the thermal energy",
                update->unit_style, force->mvv2e, force->ftm2v);
   if (update->whichflag == 1) check_time_integration();
+  energy_predicted = !modify->get_fix_by_style("^disph/kdk$").empty() ||
+                     !modify->get_fix_by_style("^disph/cosmo$").empty();
   // a comoving run: the fix's factors (it fills them in its own init, after this)
   comoving_ = nullptr;
   for (auto *fix : modify->get_fix_by_style("^disph/cosmo$")) {

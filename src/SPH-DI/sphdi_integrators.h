@@ -10,8 +10,9 @@
 namespace SPHDI {
 
 // LAMMPS' SPH package: sph (x, v, vest, esph, rho), sph/stationary (esph, rho);
-// this package: disph/cosmo (comoving x, v, vest, esph)
-inline constexpr const char *ENERGY_INTEGRATORS[] = {"sph", "sph/stationary", "disph/cosmo"};
+// this package: disph/kdk (x, v, vest, esph) and disph/cosmo (comoving x, v, vest, esph)
+inline constexpr const char *ENERGY_INTEGRATORS[] = {"sph", "sph/stationary", "disph/kdk",
+                                                     "disph/cosmo"};
 
 inline bool integrates_internal_energy(const std::string &fix_style)
 {

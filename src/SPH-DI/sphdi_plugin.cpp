@@ -5,6 +5,7 @@
 #include "fix_disph_cosmo.h"
 #include "fix_disph_dt.h"
 #include "fix_disph_h.h"
+#include "fix_disph_kdk.h"
 #include "pair_disph.h"
 #include "pair_grav_cut.h"
 #include "pair_grav_long.h"
@@ -32,6 +33,10 @@ void *create_fix_disph_dt(void *lmp, int narg, char **arg)
 {
   return new FixDISPHDt(static_cast<LAMMPS *>(lmp), narg, arg);
 }
+void *create_fix_disph_kdk(void *lmp, int narg, char **arg)
+{
+  return new FixDISPHKDK(static_cast<LAMMPS *>(lmp), narg, arg);
+}
 void *create_fix_disph_cosmo(void *lmp, int narg, char **arg)
 {
   return new FixDISPHCosmo(static_cast<LAMMPS *>(lmp), narg, arg);
@@ -56,6 +61,9 @@ const Style STYLES[] = {
     {"fix", "disph/h", "SPH-DI fix disph/h (smoothing lengths and SPH sums)", nullptr,
      &create_fix_disph_h},
     {"fix", "disph/dt", "SPH-DI fix disph/dt (CFL time step)", nullptr, &create_fix_disph_dt},
+    {"fix", "disph/kdk",
+     "SPH-DI fix disph/kdk (kick-drift-kick integrator, individual power-of-two time steps)",
+     nullptr, &create_fix_disph_kdk},
     {"fix", "disph/cosmo", "SPH-DI fix disph/cosmo (comoving integrator of an expanding box)",
      nullptr, &create_fix_disph_cosmo},
     {"compute", "disph/atom", "SPH-DI compute disph/atom (per-particle SPH state)", nullptr,

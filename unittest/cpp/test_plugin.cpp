@@ -45,6 +45,7 @@ TEST(Plugin, RegistersAllStyles)
   EXPECT_TRUE(lammps_has_style(lmp, "pair", "disph"));
   EXPECT_TRUE(lammps_has_style(lmp, "fix", "disph/h"));
   EXPECT_TRUE(lammps_has_style(lmp, "fix", "disph/dt"));
+  EXPECT_TRUE(lammps_has_style(lmp, "fix", "disph/kdk"));
   EXPECT_TRUE(lammps_has_style(lmp, "fix", "disph/cosmo"));
   EXPECT_TRUE(lammps_has_style(lmp, "compute", "disph/atom"));
   EXPECT_TRUE(lammps_has_style(lmp, "pair", "grav/cut"));

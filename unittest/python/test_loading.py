@@ -6,7 +6,7 @@ import pytest
 import sphdi
 from mpi_run import lmp_mpi, ranks
 
-STYLES = [("pair", "disph"), ("fix", "disph/h"), ("fix", "disph/dt"), ("fix", "disph/cosmo"),
+STYLES = [("pair", "disph"), ("fix", "disph/h"), ("fix", "disph/dt"), ("fix", "disph/kdk"), ("fix", "disph/cosmo"),
           ("compute", "disph/atom")]
 
 
