@@ -1,0 +1,72 @@
+"""Individual time steps on the 3-D Sedov-Taylor blast: the shock radius against the
+exact solution and the cost in particle-updates (the particles advanced, summed over
+the sub-steps) of fix disph/kdk with time bins and the limiter, with time bins and no
+limiter, with one step for all, and of fix sph + fix disph/dt.
+
+    python -m sphdi.timebins_study [--n 16] [--bins 8] [--scheme ssph] [--pair-extra ...] [--out out/timebins]
+
+DISPH with the default energy exponent k = 1 loses the Sedov blast at n >= 24 with
+every integrator (negative energies of the cold gas next to the hot one: use ssph or
+exponent 0.1, doc/stability.md).
+"""
+import argparse
+import json
+import os
+
+from . import extremes, run
+
+# (label, Options.integrator): None is fix sph + fix disph/dt
+INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""), ("disph/kdk bins {bins} limiter 2",
+               "bins {bins} limiter 2"), ("disph/kdk bins {bins} limiter no", "bins {bins} limiter no"))
+
+
+def study(n, bins, out, scheme="ssph", pair_extra=""):
+    """One Sedov run per integrator; returns a list of dicts of the numbers."""
+    rows = []
+    for label, integrator in INTEGRATORS:
+        label = label.format(bins=bins)
+        keywords = None if integrator is None else integrator.format(bins=bins)
+        where = os.path.join(out, label.replace(" ", "_").replace("/", "_").replace("+", ""))
+        options = run.Options(integrator=keywords, extra_thermo="" if keywords is None else "f_integrate[1]")
+        rec = extremes.sedov_case(3, n, scheme, pair_extra, where, options=options)
+        row = {"integrator": label, "N": rec.N, "outcome": rec.outcome, "steps": rec.steps, "wall": rec.wall}
+        row.update(rec.numbers)
+        label_run = extremes.scheme_label(scheme, pair_extra).replace(" ", "_")
+        log = os.path.join(where, "runs", f"sedov3d_n{n}_{label_run}", "log.lammps")
+        if keywords is not None and os.path.exists(log):
+            with open(log) as fh:
+                thermo = run.parse_thermo(fh.read(), run.THERMO_NAMES + ["updates"])
+            row["updates"] = float(thermo["updates"][-1])
+        else:
+            row["updates"] = float(rec.N * rec.steps)
+        rows.append(row)
+    return rows
+
+
+def table(rows):
+    head = "| integrator | N | sub-steps | particle-updates | updates / one step for all | R_sim/R - 1 | L1(rho) | dE/E |"
+    lines = [head, "|" + "---|" * 8]
+    base = rows[0]["updates"]
+    for r in rows:
+        lines.append(f"| {r['integrator']} | {r['N']} | {r['steps']} | {r['updates']:.4g} | {r['updates'] / base:.3f} "
+                     f"| {r.get('R_sim/R-1', float('nan')):+.3f} | {r.get('L1(rho)', float('nan')):.3f} "
+                     f"| {r.get('dE/E', float('nan')):.2e} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=16, help="particles per unit length")
+    parser.add_argument("--bins", type=int, default=8, help="the deepest bin")
+    parser.add_argument("--scheme", default="ssph", choices=("ssph", "disph"))
+    parser.add_argument("--pair-extra", default="", help="pair disph keywords (e.g. 'exponent 0.1')")
+    parser.add_argument("--out", default="out/timebins")
+    args = parser.parse_args(argv)
+    rows = study(args.n, args.bins, args.out, args.scheme, args.pair_extra)
+    with open(os.path.join(args.out, "timebins.json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+    print(table(rows))
+
+
+if __name__ == "__main__":
+    main()
