@@ -44,7 +44,8 @@ def study(n, bins, out, scheme="ssph", pair_extra=""):
 
 
 def table(rows):
-    head = "| integrator | N | sub-steps | particle-updates | updates / one step for all | R_sim/R - 1 | L1(rho) | dE/E |"
+    head = ("| integrator | N | sub-steps | particle-updates | updates / fix sph's | R_sim/R - 1 "
+            "| L1(rho) | dE/E |")
     lines = [head, "|" + "---|" * 8]
     base = rows[0]["updates"]
     for r in rows:
