@@ -358,6 +358,7 @@ void FixDISPHKDK::schedule()
   const int nlocal = atom->nlocal;
   const int *mask  = atom->mask;
   const double n   = static_cast<double>(now);
+  kick_cache.clear();
   wanted.assign(nlocal, BIG_DT);
   // synchronised: the step ended now (or none has begun)
   for (int i = 0; i < nlocal; i++)
@@ -398,9 +399,9 @@ void FixDISPHKDK::schedule()
                      style, clamped, max_bin, dt_max, max_bin, update->ntimestep);
     too_deep_run += clamped;
   }
-  kick_cache.clear();
   set_dt(time_span(now, next));
   substep_planned(now, next);
+  kick_cache.clear();    // the factors of a derived style may depend on the plan
   if (landing && next == TICKS) thermo_at_end();
 }
 
@@ -437,8 +438,7 @@ void FixDISPHKDK::limit_neighbors()
       if (state[i][BEGIN] == n)    // its step begins now
         state[i][END] = static_cast<double>(now + TimeBins::ticks(need));
       else {
-        state[i][END] =
-            std::min(state[i][END], static_cast<double>(TimeBins::woken_step_end(now, need)));
+        wake(i, need);
         woken_local += 1.0;
       }
       changed += 1.0;
@@ -452,6 +452,25 @@ void FixDISPHKDK::limit_neighbors()
   double woken;
   MPI_Allreduce(&woken_local, &woken, 1, MPI_DOUBLE, MPI_SUM, world);
   wakeups += woken;
+}
+
+/* particle i, in the middle of its step, ends it at the first tick after now on
+   the grid of bin k: its step is then [B_i, E_i'], whose middle is M' = (B_i + E_i')/2,
+   so the first half kick (with the force and rate of the start of the step) is
+   taken back to M' (or extended to it), and the second one goes from M' to E_i'
+   with the force there. Only the drift since B_i used the velocity of the old
+   middle. The predicted velocity and energy of now do not change. */
+void FixDISPHKDK::wake(int i, int k)
+{
+  double *st        = state[i];
+  const IntTime end = std::min(static_cast<IntTime>(st[END]), TimeBins::woken_step_end(now, k));
+  const IntTime mid = (static_cast<IntTime>(st[BEGIN]) + end) / 2;
+  const double kk   = kick(static_cast<IntTime>(st[KICKED]), mid) * force->ftm2v;
+  const double minv = 1.0 / mass(i);
+  for (int d = 0; d < 3; d++) st[W + d] += kk * minv * st[F + d];
+  if (atom->esph_flag && fix_h->is_gas(i)) st[EKICK] += kk * st[DESPH];
+  st[KICKED] = static_cast<double>(mid);
+  st[END]    = static_cast<double>(end);
 }
 
 double FixDISPHKDK::kick(IntTime lo, IntTime hi)

@@ -143,6 +143,7 @@ class FixDISPHKDK : public Fix {
   void choose_full_step();
   double wanted_step(int i) const;
   void limit_neighbors();
+  void wake(int i, int k);
   void set_dt(double dt);
   void thermo_at_end();
   void stop_run();
