@@ -20,10 +20,11 @@ INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""), ("disph/k
                "bins {bins} limiter 2"), ("disph/kdk bins {bins} limiter no", "bins {bins} limiter no"))
 
 
-def study(n, bins, out, scheme="ssph", pair_extra=""):
-    """One Sedov run per integrator; returns a list of dicts of the numbers."""
+def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS):
+    """One Sedov run per integrator (of ``integrators``, a part of INTEGRATORS);
+    returns a list of dicts of the numbers."""
     rows = []
-    for label, integrator in INTEGRATORS:
+    for label, integrator in integrators:
         label = label.format(bins=bins)
         keywords = None if integrator is None else integrator.format(bins=bins)
         where = os.path.join(out, label.replace(" ", "_").replace("/", "_").replace("+", ""))
@@ -44,10 +45,10 @@ def study(n, bins, out, scheme="ssph", pair_extra=""):
 
 
 def table(rows):
-    head = ("| integrator | N | sub-steps | particle-updates | updates / fix sph's | R_sim/R - 1 "
+    head = ("| integrator | N | sub-steps | particle-updates | updates / the most | R_sim/R - 1 "
             "| L1(rho) | dE/E |")
     lines = [head, "|" + "---|" * 8]
-    base = rows[0]["updates"]
+    base = max(r["updates"] for r in rows)
     for r in rows:
         lines.append(f"| {r['integrator']} | {r['N']} | {r['steps']} | {r['updates']:.4g} | {r['updates'] / base:.3f} "
                      f"| {r.get('R_sim/R-1', float('nan')):+.3f} | {r.get('L1(rho)', float('nan')):.3f} "

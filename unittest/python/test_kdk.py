@@ -261,3 +261,23 @@ def test_bad_input_names_the_keyword_and_value(gas, tmp_path, integrate, message
     (tmp_path / "gas.data").write_bytes((gas / "gas.data").read_bytes())
     with pytest.raises(RuntimeError, match=message):
         run(tmp_path, integrate, 1)
+
+
+def test_sedov_blast_with_bins_and_limiter_matches_one_step_for_a_fifth_of_the_work(tmp_path):
+    """3-D Sedov-Taylor blast (SSPH, 16 particles per unit length, 4000 particles) to
+    r = 0.3: with bins 8 and the limiter the shock radius is that of one step for all
+    (measured -1.9 % and -2.0 % of the exact radius) for 0.18 of the particle-updates;
+    without the limiter the cold gas ahead of the shock is hit in the middle of long
+    steps: the shock lags (-5.8 %) and the energy error is 30 times larger."""
+    from sphdi import timebins_study
+
+    kdk = timebins_study.INTEGRATORS[1:]    # fix sph's: test_one_step_for_all_conserves_energy...
+    rows = {r["integrator"]: r for r in timebins_study.study(16, 8, str(tmp_path), integrators=kdk)}
+    one = rows["disph/kdk bins 0"]
+    limited = rows["disph/kdk bins 8 limiter 2"]
+    free = rows["disph/kdk bins 8 limiter no"]
+    print(timebins_study.table(list(rows.values())))
+    assert abs(limited["R_sim/R-1"] - one["R_sim/R-1"]) < 0.01 and abs(limited["R_sim/R-1"]) < 0.05
+    assert limited["updates"] < 0.3 * one["updates"]
+    assert limited["dE/E"] < 5e-3
+    assert free["dE/E"] > 10 * limited["dE/E"]
