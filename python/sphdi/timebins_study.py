@@ -1,7 +1,8 @@
 """Individual time steps on the 3-D Sedov-Taylor blast: the shock radius against the
 exact solution and the cost in particle-updates (the particles advanced, summed over
-the sub-steps) of fix disph/kdk with time bins and the limiter, with time bins and no
-limiter, with one step for all, and of fix sph + fix disph/dt.
+the sub-steps) of fix disph/kdk with time bins and the limiter (forces for all
+particles, or for the active ones only), with time bins and no limiter, with one step
+for all, and of fix sph + fix disph/dt.
 
     python -m sphdi.timebins_study [--n 16] [--bins 8] [--scheme ssph] [--pair-extra ...] [--out out/timebins]
 
@@ -16,8 +17,10 @@ import os
 from . import extremes, run
 
 # (label, Options.integrator): None is fix sph + fix disph/dt
-INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""), ("disph/kdk bins {bins} limiter 2",
-               "bins {bins} limiter 2"), ("disph/kdk bins {bins} limiter no", "bins {bins} limiter no"))
+INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""),
+               ("disph/kdk bins {bins} limiter 2", "bins {bins} limiter 2"),
+               ("disph/kdk bins {bins} limiter no", "bins {bins} limiter no"),
+               ("disph/kdk bins {bins} limiter 2 forces active", "bins {bins} limiter 2 forces active"))
 
 
 def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS):

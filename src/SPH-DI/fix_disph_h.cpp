@@ -6,6 +6,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_disph_kdk.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
@@ -62,8 +63,9 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr),
     list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25),
     maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0), want_signal_velocity(0),
-    comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0), list_ncalls(-1), list_margin(0.05),
-    interacting_pairs(0), mean_iterations(0.0), list_seconds(0.0), solve_seconds(0.0)
+    comm_mode(COMM_SUMS), pair(nullptr), integrator(nullptr), nmax_step(0), list_ncalls(-1),
+    list_margin(0.05), interacting_pairs(0), mean_iterations(0.0), list_seconds(0.0),
+    solve_seconds(0.0)
 {
   all_gas = igroup == 0;
   if (narg < 4) error->all(FLERR, "Illegal fix disph/h command: fix ID group disph/h NNGB ...");
@@ -179,6 +181,14 @@ void FixDISPHH::init()
       SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) * kern.sigma() * kern.w(0.0);
   ngas = group->count(igroup);
   check_gas_types();
+  integrator = nullptr;
+  for (Fix *f : modify->get_fix_by_style("^disph/kdk$")) {
+    auto *kdk = dynamic_cast<FixDISPHKDK *>(f);
+    if (kdk && kdk->active_only()) integrator = kdk;
+  }
+  if (integrator && pair->viscosity().time_dependent())
+    error->all(FLERR, "Fix disph/h: a time-dependent viscosity switch is not available with fix "
+                      "disph/kdk forces active (alpha would advance with the steps of the others)");
   if (nngb >= ngas)
     error->all(FLERR,
                "Fix disph/h: NNGB = {} is not smaller than the number of particles {} in group {}",
@@ -667,7 +677,8 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
     // a repeated solve of this step (after a rebuild) finds this step's rate in
     // dlnh_dt already: the change is taken from the previous step's rate
     const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
-    dlnh_dt2[i]           = (rate - previous) / update->dt;
+    // (solved only at the ends of its own steps: the first-order prediction)
+    dlnh_dt2[i] = integrator ? 0.0 : (rate - previous) / update->dt;
   }
   dlnh_dt[i] = rate;
   return s;
@@ -833,6 +844,18 @@ void FixDISPHH::compute_sums()
       ListCandidates source(support_list, atom->x, xt_weight);
       for (int i = 0; i < nlocal; i++) {
         if (!gas(i)) continue;
+        // an inactive particle keeps the sums of its last solve and the h predicted
+        // along the flow
+        if (integrator && !integrator->is_active(i)) {
+          const double *kept = integrator->kept_sums(i);
+          y[i]               = kept[0];
+          grad_h_factor[i]   = kept[1];
+          balsara[i]         = kept[2];
+          number_density[i]  = kept[3];
+          signal_velocity[i] = kept[4];
+          dlnh_dt[i]         = kept[5];
+          continue;
+        }
         const SPHDI::SmoothingSolution s = solve_h(i, settings, source);
         iterations += s.evaluations;
         if (s.status == SPHDI::SmoothingStatus::CAP) {
@@ -915,6 +938,15 @@ void FixDISPHH::compute_sums()
   check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
   if (pair->viscosity().time_dependent()) advance_alpha(nlocal, settings.in_setup);
+  for (int i = 0; integrator && i < nlocal; i++) {
+    double *kept = integrator->kept_sums(i);
+    kept[0]      = y[i];
+    kept[1]      = grad_h_factor[i];
+    kept[2]      = balsara[i];
+    kept[3]      = number_density[i];
+    kept[4]      = signal_velocity[i];
+    kept[5]      = dlnh_dt[i];
+  }
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, sums_per_atom());
   for (int i = 0; i < nlocal; i++) saved[i][SAVED_EFORCE] = atom->esph[i];

@@ -180,9 +180,10 @@ class FixDISPHH : public Fix {
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
-  int nmax_step;      // allocated length of the per-step arrays
-  bool all_gas;       // group all: no atom is filtered out
-  bigint ngas = 0;    // atoms in the group, counted at init
+  class FixDISPHKDK *integrator;    // with forces active: solve its active particles only
+  int nmax_step;                    // allocated length of the per-step arrays
+  bool all_gas;                     // group all: no atom is filtered out
+  bigint ngas = 0;                  // atoms in the group, counted at init
   const int *gas_mask() const { return all_gas ? nullptr : atom->mask; }
   void check_gas_types();
   void clear_non_gas(int nlocal);

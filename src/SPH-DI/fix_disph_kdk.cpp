@@ -78,9 +78,9 @@ void FixDISPHKDK::register_callbacks()
 
 FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
     Fix(lmp, narg, arg), cfl(0.3), accel_eta(0.0), dtmax_user(0.0), has_tend(false), tend(0.0),
-    max_bin(0), levels(2), fix_h(nullptr), softening(nullptr), t0(0.0), dt_max(0.0), now(0),
-    next(0), started(false), landing(false), stopped_run(false), updates(0.0), substeps(0.0),
-    wakeups(0.0), too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
+    max_bin(0), levels(2), active_forces(false), fix_h(nullptr), softening(nullptr), t0(0.0),
+    dt_max(0.0), now(0), next(0), started(false), landing(false), stopped_run(false), updates(0.0),
+    substeps(0.0), wakeups(0.0), too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
 {
   grow_arrays(atom->nmax);
 
@@ -142,6 +142,10 @@ bool FixDISPHKDK::parse_keyword(const std::string &kw, const char *val, bool wit
         error->all(FLERR, "Fix {}: limiter must be an integer >= 0 (bins) or no, got {}", style,
                    val);
     }
+  } else if (kw == "forces") {
+    if (strcmp(val, "all") != 0 && strcmp(val, "active") != 0)
+      error->all(FLERR, "Fix {}: forces must be all or active, got {}", style, val);
+    active_forces = strcmp(val, "active") == 0;
   } else {
     return false;
   }
@@ -537,7 +541,7 @@ void FixDISPHKDK::final_integrate()
   const double ftm2v  = force->ftm2v;
   const double inv_s  = 1.0 / velocity_scale(next);
   const double nx     = static_cast<double>(next);
-  double active       = 0.0;
+  double active = 0.0, corrected = 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     double *st = state[i];
@@ -550,6 +554,7 @@ void FixDISPHKDK::final_integrate()
     }
     if (sph && fix_h->is_gas(i)) {
       st[EKICK] += k2 * desph[i];
+      corrected += st[EKICK] - esph[i];
       esph[i] = st[EKICK];
     }
     st[KICKED] = nx;
@@ -558,6 +563,9 @@ void FixDISPHKDK::final_integrate()
   double total;
   MPI_Allreduce(&active, &total, 1, MPI_DOUBLE, MPI_SUM, world);
   updates += total;
+  // pair disph tallied the thermal energy with the predicted esph: the energy of this
+  // step's end is that plus the correction of the second kick
+  if (force->pair && force->pair->eflag_global) force->pair->eng_vdwl += corrected;
 }
 
 void FixDISPHKDK::end_of_step()

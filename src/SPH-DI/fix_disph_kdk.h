@@ -24,6 +24,7 @@ FixStyle(disph/kdk,FixDISPHKDK);
 
 #    include "fix.h"
 #    include "sphdi_timebins.h"
+#    include "update.h"
 
 #    include <string>
 #    include <vector>
@@ -64,7 +65,35 @@ class FixDISPHKDK : public Fix {
   // kicked to, the tick the step ends at, the tick it began at, the kicked
   // (canonical) velocity, the force and energy rate of the start of the step, the
   // kicked energy
-  enum { BIN, KICKED, END, BEGIN, W, F = W + 3, DESPH = F + 3, EKICK, NSTATE };
+  // kicked energy, and (forces active) fix disph/h's sums of the particle's last
+  // solve, which an inactive particle keeps: y, the grad-h factor, the Balsara
+  // factor, the number density, the signal velocity and the rate of h
+  enum {
+    BIN,
+    KICKED,
+    END,
+    BEGIN,
+    W,
+    F     = W + 3,
+    DESPH = F + 3,
+    EKICK,
+    SUMS,
+    NSUMS  = 6,
+    NSTATE = SUMS + NSUMS
+  };
+  // forces, energy rates and SPH sums for the active particles only (keyword forces
+  // active, with bins > 0): pair disph and fix disph/h ask is_active for owned atoms
+  bool active_only() const { return active_forces && max_bin > 0; }
+  // whether owned atom i ends its step at the coming force evaluation (at the setup
+  // of a run: begins one now, or the state is new)
+  bool is_active(int i) const
+  {
+    return update->setupflag ? (!started || state[i][BEGIN] == static_cast<double>(now))
+                             : state[i][END] == static_cast<double>(next);
+  }
+  // the sums fix disph/h keeps for an inactive particle (they move with it)
+  double *kept_sums(int i) { return state[i] + SUMS; }
+
   // the elements of the global vector of this style (f_ID[k + 1] is element k)
   enum { UPDATES, SUBSTEPS, DT_MAX, DEEPEST, WAKEUPS, TICK, NVECTOR };
 
@@ -115,8 +144,9 @@ class FixDISPHKDK : public Fix {
   double dtmax_user;    // largest dt_max (0: none)
   bool has_tend;        // the run ends at tend (the end of a derived style)
   double tend;
-  int max_bin;    // the deepest bin (0: one step for all)
-  int levels;     // the limiter: neighbors within this many bins (-1: no limiter)
+  int max_bin;           // the deepest bin (0: one step for all)
+  int levels;            // the limiter: neighbors within this many bins (-1: no limiter)
+  bool active_forces;    // forces for the active particles only
 
   FixDISPHH *fix_h;      // the gas's fix disph/h (nullptr: no gas, no CFL limit)
   double **softening;    // of the gravity pair style (nullptr: none)

@@ -26,6 +26,7 @@
 #include "error.h"
 #include "fix.h"
 #include "fix_disph_h.h"
+#include "fix_disph_kdk.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
@@ -76,8 +77,8 @@ const SPHDI::ComovingFactors PairDISPH::static_factors{};
 PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
     energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr),
-    cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr),
-    hinvw(nullptr), gnormw(nullptr)
+    cut_global(0.0), fix_h(nullptr), integrator(nullptr), comoving_(nullptr), nmax(0), qw(nullptr),
+    rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -189,8 +190,12 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
   const SPHDI::ComovingFactors cf         = comoving();
   bigint interacting                      = 0;
+  // fix disph/kdk forces active: a pair with an active particle gives the force and
+  // energy rate to its active members only (the owner of a ghost computes its own)
+  const FixDISPHKDK *only = integrator;
 
   for (int i = 0; i < nlocal; i++) {
+    const bool active_i = !only || only->is_active(i);
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
@@ -205,6 +210,8 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
       if (j < i) continue;    // an owned pair seen from its other member
+      const bool active_j = j < nlocal && (!only || only->is_active(j));
+      if (!active_i && !active_j) continue;
       const double delx   = xi - x[j][0];
       const double dely   = yi - x[j][1];
       const double delz   = zi - x[j][2];
@@ -269,7 +276,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       fyi += dely * fpair;
       fzi += delz * fpair;
       dei += dei_pair;
-      if (j < nlocal) {
+      if (active_j) {
         f[j][0] -= delx * fpair;
         f[j][1] -= dely * fpair;
         f[j][2] -= delz * fpair;
@@ -281,6 +288,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
       error->one(FLERR,
                  "Pair style disph: atom {} got a non-finite force or energy rate at step {}",
                  atom->tag[i], update->ntimestep);
+    if (!active_i) continue;
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;
@@ -326,7 +334,8 @@ void PairDISPH::compute(int eflag, int vflag)
   // which is the one the kinetic energy of the same thermo line belongs to.
   // (A setup that continues an earlier run computes with that run's half-step esph.)
   if (eflag_either) {
-    // (fix disph/kdk and disph/cosmo predict esph to the end of the step instead)
+    // (fix disph/kdk and disph/cosmo predict esph to the end of the step instead, and
+    // add the correction of their second kick to this tally)
     const double half_dt = update->setupflag || energy_predicted ? 0.0
                                                                  : 0.5 * update->dt * force->ftm2v;
     const bool continues = fix_h->setup_continues();
@@ -613,6 +622,11 @@ void PairDISPH::init_style()
                "kinetic energy and accelerations would not match the thermal energy",
                update->unit_style, force->mvv2e, force->ftm2v);
   if (update->whichflag == 1) check_time_integration();
+  integrator = nullptr;
+  for (Fix *f : modify->get_fix_by_style("^disph/kdk$")) {
+    auto *kdk = dynamic_cast<FixDISPHKDK *>(f);
+    if (kdk && kdk->active_only()) integrator = kdk;
+  }
   energy_predicted = !modify->get_fix_by_style("^disph/kdk$").empty() ||
                      !modify->get_fix_by_style("^disph/cosmo$").empty();
   // a comoving run: the fix's factors (it fills them in its own init, after this)

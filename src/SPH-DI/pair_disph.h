@@ -75,6 +75,7 @@ class PairDISPH : public Pair {
   double *gamma;        // per type, 1..ntypes
   double cut_global;    // 2 hmax from fix disph/h
   FixDISPHH *fix_h;
+  const class FixDISPHKDK *integrator;        // with forces active: the active particles only
   bool energy_predicted = false;              // the integrator predicts esph to the end of the step
   const SPHDI::ComovingFactors *comoving_;    // of fix disph/cosmo, nullptr without
   static const SPHDI::ComovingFactors static_factors;

@@ -114,8 +114,8 @@ def energy_error(directory, integrate, t_end):
 def test_energy_error_falls_at_second_order_with_the_step(gas, tmp_path, bins):
     """Halving the Courant number divides the energy error over a fixed time by
     about 4 (second order; this viscous random gas reaches it below cfl 0.15).
-    Measured (t = 0.2): bins 0 8.3e-5 (cfl 0.15), 2.6e-5 (0.075); bins 4 7.6e-5,
-    1.9e-5. With time bins a pair's force is kicked over different intervals for
+    Measured (t = 0.2): bins 0 9.1e-5 (cfl 0.15), 2.8e-5 (0.075); bins 4 8.9e-5,
+    2.8e-5. With time bins a pair's force is kicked over different intervals for
     its two particles, so momentum is not conserved exactly, but its error falls
     as fast: bins 4 4.3e-6, 5.1e-7 (bins 0: round-off)."""
     (tmp_path / "gas.data").write_bytes((gas / "gas.data").read_bytes())
@@ -133,7 +133,7 @@ def test_energy_error_falls_at_second_order_with_the_step(gas, tmp_path, bins):
 
 def test_one_step_for_all_conserves_energy_as_fix_sph_with_fix_disph_dt(gas, tmp_path):
     """bins 0 against fix sph + fix disph/dt at the same Courant number: the same
-    order of energy error (measured at cfl 0.15, t = 0.2: 8.3e-5 against 8.9e-5;
+    order of energy error (measured at cfl 0.15, t = 0.2: 9.1e-5 against 8.9e-5;
     fix sph gives the forces the half-step energy, this fix the predicted one)."""
     (tmp_path / "gas.data").write_bytes((gas / "gas.data").read_bytes())
     kdk, _ = energy_error(tmp_path, "disph/kdk cfl 0.15", 0.2)
@@ -213,23 +213,25 @@ def test_bins_change_on_synchronised_ticks_and_the_limiter_holds(hot_spot, tmp_p
     assert rows[-1, 7] < 512 * 40
 
 
-def test_one_and_two_ranks_agree(hot_spot, tmp_path):
+@pytest.mark.parametrize("forces", ["all", "active"])
+def test_one_and_two_ranks_agree(hot_spot, tmp_path, forces):
     out = {}
     for nprocs in (1, 2):
         where = tmp_path / f"np{nprocs}"
         where.mkdir()
         (where / "gas.data").write_bytes((hot_spot / "gas.data").read_bytes())
-        run(where, "disph/kdk bins 6 limiter 1", 40, nprocs=nprocs)
+        run(where, f"disph/kdk bins 6 limiter 1 forces {forces}", 40, nprocs=nprocs)
         out[nprocs] = read_last_dump(where / "final.dump")
     for c in COLUMNS:
         assert np.abs(out[1][c] - out[2][c]).max() <= 1e-10 * max(np.abs(out[1][c]).max(), 1e-300), c
 
 
-@pytest.mark.parametrize("nprocs", [1, 2])
-def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_path, nprocs):
+@pytest.mark.parametrize("nprocs, forces", [(1, "all"), (2, "all"), (1, "active"), (2, "active")])
+def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_path, nprocs, forces):
     """2N sub-steps in one run against N, write_restart (at a tick where only some
-    particles are synchronised), read_restart in a new process, N."""
-    integrate = "disph/kdk bins 6 limiter 1"
+    particles are synchronised), read_restart in a new process, N (with forces
+    active the sums the inactive particles keep are in the restart file too)."""
+    integrate = f"disph/kdk bins 6 limiter 1 forces {forces}"
     for name in ("continuous", "restarted"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "gas.data").write_bytes((hot_spot / "gas.data").read_bytes())
@@ -253,6 +255,7 @@ def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_
     ("disph/kdk dtmax 0", r"dtmax must be > 0, got 0"),
     ("disph/kdk accel 0.1", r"keyword accel needs a gravity pair style"),
     ("disph/kdk bins", r"keyword 'bins' needs a value"),
+    ("disph/kdk forces some", r"forces must be all or active, got some"),
     ("disph/kdk binz 3", r"Fix disph/kdk: unknown keyword 'binz'"),
     ("disph/kdk cfl 0\nfix dt all disph/dt 0.3", r"Fix disph/kdk integrates .* remove fix disph/dt"),
     ("disph/kdk cfl 0", r"nothing limits the time step .* give dtmax"),
@@ -276,8 +279,42 @@ def test_sedov_blast_with_bins_and_limiter_matches_one_step_for_a_fifth_of_the_w
     one = rows["disph/kdk bins 0"]
     limited = rows["disph/kdk bins 8 limiter 2"]
     free = rows["disph/kdk bins 8 limiter no"]
+    active = rows["disph/kdk bins 8 limiter 2 forces active"]
     print(timebins_study.table(list(rows.values())))
+    # forces for the active particles only: the same blast (measured -1.9 %, dE/E 2.1e-3)
+    assert abs(active["R_sim/R-1"] - limited["R_sim/R-1"]) < 0.005 and active["dE/E"] < 5e-3
     assert abs(limited["R_sim/R-1"] - one["R_sim/R-1"]) < 0.01 and abs(limited["R_sim/R-1"]) < 0.05
     assert limited["updates"] < 0.3 * one["updates"]
     assert limited["dE/E"] < 5e-3
     assert free["dE/E"] > 10 * limited["dE/E"]
+
+
+def test_forces_for_the_active_particles_only(hot_spot, tmp_path):
+    """forces active: pairs of two inactive particles are skipped, a pair with one
+    active particle gives the force and the energy rate to that one only, fix
+    disph/h solves the active particles only (the others keep their sums and the h
+    predicted along the flow). Momentum and energy are then conserved to the order
+    of the scheme only; the state stays within the difference that time bins make
+    anyway. Measured on the hot spot to t = 0.05 (bins 6, limiter 1): largest
+    position difference from forces all 1.8e-3 (forces all against one step for
+    all: 4.8e-3), energy error 9.1e-4 (forces all 2.8e-3, one step 2.3e-3),
+    momentum error 8.7e-4 (forces all 3.4e-4). With bins 0 every particle is
+    active: the run of forces all."""
+    out, err = {}, {}
+    for name, integrate in (("all", "bins 6 limiter 1"), ("active", "bins 6 limiter 1 forces active"),
+                            ("one", ""), ("one_active", "forces active")):
+        where = tmp_path / name
+        where.mkdir()
+        (where / "gas.data").write_bytes((hot_spot / "gas.data").read_bytes())
+        rows = thermo(run(where, f"disph/kdk {integrate} tend 0.05", 100000))
+        err[name] = abs(rows[-1, 3] - rows[0, 3]) / rows[0, 3], np.abs(rows[-1, 4:7] - rows[0, 4:7]).max()
+        out[name] = read_last_dump(where / "final.dump")
+
+    def largest_dx(a, b):
+        return max(np.abs(out[a][c] - out[b][c]).max() for c in "xyz")
+
+    print(err, largest_dx("all", "active"), largest_dx("all", "one"))
+    assert largest_dx("one", "one_active") == 0.0
+    assert 0.0 < largest_dx("all", "active") < 0.6 * largest_dx("all", "one")
+    assert err["active"][0] < 1.5 * err["all"][0]
+    assert err["active"][1] < 5 * err["all"][1]
