@@ -306,7 +306,7 @@ def test_empty_type_range_is_a_clear_error(tmp_path):
 @pytest.mark.parametrize("changes,message", [
     (dict(integrate="fix i all nve"),
      r"64 of 64 atoms are in no fix that integrates the internal energy esph \(fix sph, "
-     r"fix sph/stationary, fix disph/cosmo; this run has: fix i nve\).*use fix sph"),
+     r"fix sph/stationary, fix disph/kdk, fix disph/cosmo; this run has: fix i nve\).*use fix sph"),
     (dict(integrate=""), r"64 of 64 atoms are in no fix that integrates .*this run has: none"),
     (dict(integrate="group low id 1:16\nfix i low sph"), r"48 of 64 atoms are in no fix"),
     (dict(pair="pair_style disph disph energy fixed", integrate="fix i all nve"),
