@@ -261,6 +261,8 @@ GRAVITY = ("pair_style hybrid/overlay disph grav/long 43.00917 0.1 1.0\npair_coe
 
 @pytest.mark.parametrize("changes,message", [
     (dict(fixes=COSMO_OK + " dlnaa 0.1"), r"unknown keyword 'dlnaa'"),
+    (dict(fixes=COSMO_OK + " bins 3"), r"bins 3 is not available .* use fix disph/kdk for time bins"),
+    (dict(fixes=COSMO_OK + " limiter 2"), r"unknown keyword .limiter."),
     (dict(fixes=COSMO_OK + " dlna 0"), r"dlna must be in \(0,1\], got 0"),
     (dict(fixes=COSMO_OK + " cfl 2"), r"cfl must be in \[0,1\] \(0: no CFL limit\), got 2"),
     (dict(fixes=COSMO_OK + " softmax 0.1"), r"softmax needs a gravity pair style"),
