@@ -318,3 +318,11 @@ def test_forces_for_the_active_particles_only(hot_spot, tmp_path):
     assert 0.0 < largest_dx("all", "active") < 0.6 * largest_dx("all", "one")
     assert err["active"][0] < 1.5 * err["all"][0]
     assert err["active"][1] < 5 * err["all"][1]
+
+
+def test_forces_active_refuses_a_time_dependent_switch(gas, tmp_path):
+    (tmp_path / "gas.data").write_bytes((gas / "gas.data").read_bytes())
+    text = script("disph/kdk bins 4 forces active", 1).replace("viscosity 1 3", "viscosity 1 3 switch mm97")
+    with pytest.raises(RuntimeError, match=r"time-dependent viscosity switch is not available with fix disph/kdk "
+                                           r"forces active"):
+        lmp_mpi(1, text, str(tmp_path))
