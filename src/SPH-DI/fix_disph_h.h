@@ -85,6 +85,9 @@ class FixDISPHH : public Fix {
   // signal velocity
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
+  // the Courant limit C 2h_i/v_sig,i of one particle (fix disph/kdk's step of each
+  // particle), physical in a comoving run; NO_COURANT_LIMIT without a signal velocity
+  double courant_limit(int i, double courant_number = 1.0) const;
 
   // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
   double *h;            // smoothing length (persistent, migrates, restart)
@@ -177,9 +180,10 @@ class FixDISPHH : public Fix {
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
-  int nmax_step;      // allocated length of the per-step arrays
-  bool all_gas;       // group all: no atom is filtered out
-  bigint ngas = 0;    // atoms in the group, counted at init
+  class FixDISPHKDK *integrator;    // with forces active: solve its active particles only
+  int nmax_step;                    // allocated length of the per-step arrays
+  bool all_gas;                     // group all: no atom is filtered out
+  bigint ngas = 0;                  // atoms in the group, counted at init
   const int *gas_mask() const { return all_gas ? nullptr : atom->mask; }
   void check_gas_types();
   void clear_non_gas(int nlocal);
