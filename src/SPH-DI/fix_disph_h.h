@@ -85,6 +85,9 @@ class FixDISPHH : public Fix {
   // signal velocity
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
+  // the Courant limit C 2h_i/v_sig,i of one particle (fix disph/kdk's step of each
+  // particle), physical in a comoving run; NO_COURANT_LIMIT without a signal velocity
+  double courant_limit(int i, double courant_number = 1.0) const;
 
   // per-particle results (owned atoms; h, alpha, y, grad_h_factor, balsara, the
   // weights and the sound speed also on ghosts: the arrays of owned atoms only are
@@ -178,6 +181,7 @@ class FixDISPHH : public Fix {
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
+  class FixDISPHKDK *integrator;    // with forces active: solve its active particles only
   int nmax_step;             // allocated length of the per-step arrays of owned and ghost atoms
   int nowned_step = 0;       // and of those of owned atoms only
   int nmax_owned  = 0;       // allocated length of the persistent arrays of owned atoms only

@@ -26,6 +26,7 @@
 #include "error.h"
 #include "fix.h"
 #include "fix_disph_h.h"
+#include "fix_disph_kdk.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
@@ -78,8 +79,8 @@ const SPHDI::ComovingFactors PairDISPH::static_factors{};
 PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
     energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr),
-    cut_global(0.0), fix_h(nullptr), comoving_(nullptr), nmax(0), qw(nullptr), rhow(nullptr),
-    hinvw(nullptr), gnormw(nullptr)
+    cut_global(0.0), fix_h(nullptr), integrator(nullptr), comoving_(nullptr), nmax(0), qw(nullptr),
+    rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -195,8 +196,12 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
   const SPHDI::ComovingFactors cf         = comoving();
   bigint interacting                      = 0;
+  // fix disph/kdk forces active: a pair with an active particle gives the force and
+  // energy rate to its active members only (the owner of a ghost computes its own)
+  const FixDISPHKDK *only = integrator;
 
   for (int i = ibegin; i < iend; i++) {
+    const bool active_i = !only || only->is_active(i);
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
@@ -211,6 +216,8 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
       if (j < i) continue;    // an owned pair seen from its other member
+      const bool active_j = j < nlocal && (!only || only->is_active(j));
+      if (!active_i && !active_j) continue;
       const double delx   = xi - x[j][0];
       const double dely   = yi - x[j][1];
       const double delz   = zi - x[j][2];
@@ -275,7 +282,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       fyi += dely * fpair;
       fzi += delz * fpair;
       dei += dei_pair;
-      if (j < nlocal) {
+      if (active_j) {
         fout[3 * j] -= delx * fpair;
         fout[3 * j + 1] -= dely * fpair;
         fout[3 * j + 2] -= delz * fpair;
@@ -296,6 +303,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       }
     }
     if (!std::isfinite(fxi + fyi + fzi + dei) && share.bad_atom < 0) share.bad_atom = i;
+    if (!active_i) continue;
     fout[3 * i] += fxi;
     fout[3 * i + 1] += fyi;
     fout[3 * i + 2] += fzi;
@@ -410,8 +418,10 @@ void PairDISPH::compute(int eflag, int vflag)
   // which is the one the kinetic energy of the same thermo line belongs to.
   // (A setup that continues an earlier run computes with that run's half-step esph.)
   if (eflag_either) {
-    // (fix disph/cosmo predicts esph to the end of the step instead)
-    const double half_dt = update->setupflag || cosmo ? 0.0 : 0.5 * update->dt * force->ftm2v;
+    // (fix disph/kdk and disph/cosmo predict esph to the end of the step instead, and
+    // add the correction of their second kick to this tally)
+    const double half_dt = update->setupflag || energy_predicted ? 0.0
+                                                                 : 0.5 * update->dt * force->ftm2v;
     const bool continues = fix_h->setup_continues();
     for (int i = 0; i < nlocal; i++) {
       const double e = continues ? fix_h->end_of_step_esph(i) : esph[i] + half_dt * desph[i];
@@ -696,6 +706,13 @@ void PairDISPH::init_style()
                "kinetic energy and accelerations would not match the thermal energy",
                update->unit_style, force->mvv2e, force->ftm2v);
   if (update->whichflag == 1) check_time_integration();
+  integrator = nullptr;
+  for (Fix *f : modify->get_fix_by_style("^disph/kdk$")) {
+    auto *kdk = dynamic_cast<FixDISPHKDK *>(f);
+    if (kdk && kdk->active_only()) integrator = kdk;
+  }
+  energy_predicted = !modify->get_fix_by_style("^disph/kdk$").empty() ||
+                     !modify->get_fix_by_style("^disph/cosmo$").empty();
   // a comoving run: the fix's factors (it fills them in its own init, after this)
   comoving_ = nullptr;
   for (auto *fix : modify->get_fix_by_style("^disph/cosmo$")) {

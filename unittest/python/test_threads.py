@@ -34,7 +34,7 @@ def glass(tmp_path_factory):
     return d
 
 
-def script(formulation, pair_extra, threads, steps=8):
+def script(formulation, pair_extra, threads, steps=8, integrate="sph"):
     return f"""package omp {threads}
 units lj
 atom_style sph
@@ -43,7 +43,7 @@ read_data scene.data
 pair_style disph {formulation} viscosity 1 2 {pair_extra}
 pair_coeff * * 1.4
 fix h all disph/h 50
-fix integrate all sph
+fix integrate all {integrate}
 compute st all disph/atom h n
 compute de all property/atom desph
 neighbor 0.05 bin
@@ -70,8 +70,8 @@ def thermo(log):
                      for m in re.finditer(r"^\s+\d+\s+(\S+)\s+(\S+)\s*$", log, re.M)])
 
 
-def run(d, nprocs, formulation, pair_extra, threads):
-    log = lmp_mpi(nprocs, script(formulation, pair_extra, threads), str(d))
+def run(d, nprocs, formulation, pair_extra, threads, integrate="sph"):
+    log = lmp_mpi(nprocs, script(formulation, pair_extra, threads, integrate=integrate), str(d))
     assert ranks(log) == nprocs
     assert threads == 1 or f"set {threads} OpenMP thread(s) per MPI task" in log
     return read_last_dump(d / "run0.dump"), read_last_dump(d / "final.dump"), thermo(log)
@@ -98,6 +98,20 @@ def test_threads_times_ranks_give_the_serial_results(glass, formulation, pair_ex
     _, both, both_thermo = run(glass, 2, formulation, pair_extra, 2)
     assert rel_diff(serial, both, COLUMNS) < 1e-10
     assert np.allclose(serial_thermo, both_thermo, rtol=1e-10, atol=0)
+
+
+def test_two_threads_with_time_bins_and_forces_of_the_active_particles(glass):
+    """fix disph/kdk with time bins and forces active: pairs with inactive members
+    and the kept sums of inactive particles on 2 threads as on 1."""
+    integrate = "disph/kdk cfl 0.3 bins 6 limiter 1 forces active"
+    one0, one, one_thermo = run(glass, 1, "disph", "switch balsara", 1, integrate)
+    two0, two, two_thermo = run(glass, 1, "disph", "switch balsara", 2, integrate)
+    for c in SUMS:
+        assert np.array_equal(one0[c], two0[c]), c
+    assert rel_diff(one0, two0, RUN0_COLUMNS) < 1e-13
+    assert rel_diff(one0, one, ["fx", "c_de"]) > 1e-6
+    assert rel_diff(one, two, COLUMNS) < 1e-11
+    assert np.allclose(one_thermo, two_thermo, rtol=1e-12, atol=0)
 
 
 ONE_RUNTIME = """
