@@ -77,10 +77,9 @@ def run(d, nprocs, formulation, pair_extra, threads, integrate="sph"):
     return read_last_dump(d / "run0.dump"), read_last_dump(d / "final.dump"), thermo(log)
 
 
-@pytest.mark.parametrize("formulation,pair_extra", CASES)
-def test_two_threads_give_the_serial_results(glass, formulation, pair_extra):
-    one0, one, one_thermo = run(glass, 1, formulation, pair_extra, 1)
-    two0, two, two_thermo = run(glass, 1, formulation, pair_extra, 2)
+def expect_one_and_two_threads_agree(glass, formulation, pair_extra, integrate="sph"):
+    one0, one, one_thermo = run(glass, 1, formulation, pair_extra, 1, integrate)
+    two0, two, two_thermo = run(glass, 1, formulation, pair_extra, 2, integrate)
     # the solve of each particle does not depend on the threads: h and n to the bit
     for c in SUMS:
         assert np.array_equal(one0[c], two0[c]), c
@@ -92,26 +91,24 @@ def test_two_threads_give_the_serial_results(glass, formulation, pair_extra):
     assert np.allclose(one_thermo, two_thermo, rtol=1e-12, atol=0)
 
 
+@pytest.mark.parametrize("formulation,pair_extra", CASES)
+def test_two_threads_give_the_serial_results(glass, formulation, pair_extra):
+    expect_one_and_two_threads_agree(glass, formulation, pair_extra)
+
+
+def test_two_threads_with_time_bins_and_forces_of_the_active_particles(glass):
+    """fix disph/kdk with time bins and forces active: pairs with inactive members
+    and the kept sums of inactive particles on 2 threads as on 1."""
+    expect_one_and_two_threads_agree(glass, "disph", "switch balsara",
+                                     "disph/kdk cfl 0.3 bins 6 limiter 1 forces active")
+
+
 @pytest.mark.parametrize("formulation,pair_extra", CASES[:2])
 def test_threads_times_ranks_give_the_serial_results(glass, formulation, pair_extra):
     _, serial, serial_thermo = run(glass, 1, formulation, pair_extra, 1)
     _, both, both_thermo = run(glass, 2, formulation, pair_extra, 2)
     assert rel_diff(serial, both, COLUMNS) < 1e-10
     assert np.allclose(serial_thermo, both_thermo, rtol=1e-10, atol=0)
-
-
-def test_two_threads_with_time_bins_and_forces_of_the_active_particles(glass):
-    """fix disph/kdk with time bins and forces active: pairs with inactive members
-    and the kept sums of inactive particles on 2 threads as on 1."""
-    integrate = "disph/kdk cfl 0.3 bins 6 limiter 1 forces active"
-    one0, one, one_thermo = run(glass, 1, "disph", "switch balsara", 1, integrate)
-    two0, two, two_thermo = run(glass, 1, "disph", "switch balsara", 2, integrate)
-    for c in SUMS:
-        assert np.array_equal(one0[c], two0[c]), c
-    assert rel_diff(one0, two0, RUN0_COLUMNS) < 1e-13
-    assert rel_diff(one0, one, ["fx", "c_de"]) > 1e-6
-    assert rel_diff(one, two, COLUMNS) < 1e-11
-    assert np.allclose(one_thermo, two_thermo, rtol=1e-12, atol=0)
 
 
 ONE_RUNTIME = """
