@@ -34,7 +34,7 @@ def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS):
         options = run.Options(integrator=keywords, extra_thermo="" if keywords is None else "f_integrate[1]")
         rec = extremes.sedov_case(3, n, scheme, pair_extra, where, options=options)
         row = {"integrator": label, "N": rec.N, "outcome": rec.outcome, "steps": rec.steps, "wall": rec.wall}
-        row.update(rec.numbers)
+        row.update(rec.numbers())
         label_run = extremes.scheme_label(scheme, pair_extra).replace(" ", "_")
         log = os.path.join(where, "runs", f"sedov3d_n{n}_{label_run}", "log.lammps")
         if keywords is not None and os.path.exists(log):
