@@ -64,7 +64,6 @@ class FixDISPHKDK : public Fix {
   // fix's per-atom output f_ID[1..4]): bin, the tick the velocity and energy are
   // kicked to, the tick the step ends at, the tick it began at, the kicked
   // (canonical) velocity, the force and energy rate of the start of the step, the
-  // kicked energy
   // kicked energy, and (forces active) fix disph/h's sums of the particle's last
   // solve, which an inactive particle keeps: y, the grad-h factor, the Balsara
   // factor, the number density, the signal velocity and the rate of h
