@@ -16,6 +16,7 @@
 #include "error.h"
 #include "force.h"
 #include "memory.h"
+#include "modify.h"
 #include "neighbor.h"
 #include "sphdi_softening.h"
 #include "utils.h"
@@ -28,7 +29,7 @@ using SPHDI::SplineSoftening;
 
 PairGravCut::PairGravCut(LAMMPS *lmp) :
     Pair(lmp), style_name("grav/cut"), per_pair_cutoff(1), G(0.0), soft_global(0.0),
-    cut_global(0.0), soft(nullptr), cut(nullptr)
+    cut_global(0.0), soft(nullptr), cut(nullptr), integrator(nullptr)
 {
   restartinfo   = 1;
   single_enable = 1;
@@ -60,6 +61,21 @@ void PairGravCut::compute(int eflag, int vflag)
     PairGravCut::pair_kernels(r, h, s, k);
   });
   if (vflag_fdotr) virial_fdotr_compute();
+}
+
+void PairGravCut::init_style()
+{
+  Pair::init_style();
+  find_integrator();
+}
+
+void PairGravCut::find_integrator()
+{
+  integrator = nullptr;
+  for (Fix *f : modify->get_fix_by_style("^disph/kdk$")) {
+    auto *kdk = dynamic_cast<FixDISPHKDK *>(f);
+    if (kdk && kdk->active_only()) integrator = kdk;
+  }
 }
 
 void PairGravCut::allocate()

@@ -14,6 +14,7 @@ PairStyle(grav/cut,PairGravCut);
 
 #    include "atom.h"
 #    include "error.h"
+#    include "fix_disph_kdk.h"
 #    include "force.h"
 #    include "neigh_list.h"
 #    include "pair.h"
@@ -27,6 +28,7 @@ class PairGravCut : public Pair {
   PairGravCut(class LAMMPS *);
   ~PairGravCut() override;
   void compute(int, int) override;
+  void init_style() override;
   void settings(int, char **) override;
   void coeff(int, char **) override;
   double init_one(int, int) override;
@@ -45,6 +47,11 @@ class PairGravCut : public Pair {
   double G;                  // gravitational constant
   double soft_global, cut_global;
   double **soft, **cut;    // per type pair, 1..ntypes
+  // fix disph/kdk with forces active (nullptr: forces on all particles)
+  const FixDISPHKDK *integrator;
+
+  // the integrator above, found at init (both styles' init_style)
+  void find_integrator();
 
   void allocate();
   double mass_of(int i) const;
@@ -54,22 +61,30 @@ class PairGravCut : public Pair {
   // The pair loop of both styles over the half neighbor list, pairs inside cutsq:
   // potential(r, h, s, k) gives, for the softening length h, the kernels s and k of
   // the pair energy -G m_i m_j s and the pair force -G m_i m_j k (r_i - r_j).
+  // With fix disph/kdk forces active, on a step that tallies no energy or virial,
+  // the pairs of two inactive particles are skipped and a pair of an active and an
+  // inactive owned particle gives its force to the active one only (the integrator
+  // uses no force of an inactive particle, so the trajectories do not change). A
+  // ghost's activity is not known here: with newton on its pair is computed (the
+  // owner keeps what it needs), with newton off its owner computes the pair itself.
   template <class Potential> void pair_loop(int eflag, Potential potential);
 };
 
 template <class Potential> void PairGravCut::pair_loop(int eflag, Potential potential)
 {
-  double **x            = atom->x;
-  double **f            = atom->f;
-  const int *type       = atom->type;
-  const double *rmass   = atom->rmass_flag ? atom->rmass : nullptr;
-  const double *mass    = atom->mass;
-  const int nlocal      = atom->nlocal;
-  const int newton_pair = force->newton_pair;
-  double ecoul          = 0.0;
+  double **x              = atom->x;
+  double **f              = atom->f;
+  const int *type         = atom->type;
+  const double *rmass     = atom->rmass_flag ? atom->rmass : nullptr;
+  const double *mass      = atom->mass;
+  const int nlocal        = atom->nlocal;
+  const int newton_pair   = force->newton_pair;
+  double ecoul            = 0.0;
+  const FixDISPHKDK *only = evflag ? nullptr : integrator;
 
   for (int ii = 0; ii < list->inum; ii++) {
-    const int i     = list->ilist[ii];
+    const int i         = list->ilist[ii];
+    const bool active_i = !only || only->is_active(i);
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const int itype      = type[i];
     const double gmi     = G * (rmass ? rmass[i] : mass[itype]);
@@ -80,7 +95,10 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
     double fxi = 0.0, fyi = 0.0, fzi = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
-      const int j       = jlist[jj] & NEIGHMASK;
+      const int j = jlist[jj] & NEIGHMASK;
+      // j takes the force: an active owned atom, or a ghost whose owner gets it
+      const bool to_j = j < nlocal ? (!only || only->is_active(j)) : newton_pair != 0;
+      if (!active_i && !to_j) continue;
       const double delx = xi - x[j][0];
       const double dely = yi - x[j][1];
       const double delz = zi - x[j][2];
@@ -100,7 +118,7 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
       fxi += delx * fpair;
       fyi += dely * fpair;
       fzi += delz * fpair;
-      if (newton_pair || j < nlocal) {
+      if (to_j) {
         f[j][0] -= delx * fpair;
         f[j][1] -= dely * fpair;
         f[j][2] -= delz * fpair;
@@ -108,6 +126,7 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
       if (eflag) ecoul = -gmm * s;
       if (evflag) ev_tally(i, j, nlocal, newton_pair, 0.0, ecoul, fpair, delx, dely, delz);
     }
+    if (!active_i) continue;
     f[i][0] += fxi;
     f[i][1] += fyi;
     f[i][2] += fzi;

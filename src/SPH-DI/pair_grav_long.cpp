@@ -206,6 +206,7 @@ void PairGravLong::init_style()
   }
   g_ewald = kspace->g_ewald;
   neighbor->add_request(this);
+  find_integrator();
 }
 
 double PairGravLong::init_one(int i, int j)

@@ -1,0 +1,167 @@
+"""fix disph/kdk with self-gravity (pair grav/cut): a cold uniform ball, whose
+acceleration limits spread the particles over several time bins."""
+import numpy as np
+import pytest
+
+from mpi_run import lmp_mpi, ranks, read_last_dump
+
+N_BALL = 300
+
+
+@pytest.fixture(scope="module")
+def ball(tmp_path_factory):
+    """N_BALL particles of mass 1/N_BALL at rest, uniform in the unit sphere: the
+    acceleration G M r / R^3 grows outward, so accel gives the outer particles the
+    small steps and the inner ones dtmax."""
+    directory = tmp_path_factory.mktemp("kdk_ball")
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-1.0, 1.0, (4 * N_BALL, 3))
+    x = x[np.linalg.norm(x, axis=1) < 1.0][:N_BALL]
+    lines = ["cold ball", "", f"{N_BALL} atoms", "1 atom types", "",
+             "-4 4 xlo xhi", "-4 4 ylo yhi", "-4 4 zlo zhi", "", "Masses", "",
+             f"1 {1.0 / N_BALL!r}", "", "Atoms # atomic", ""]
+    lines += [f"{k + 1} 1 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
+    (directory / "ball.data").write_text("\n".join(lines) + "\n")
+    return directory
+
+
+STORED = (53, 54, 55)    # the steps of the forces fix store/state keeps (below)
+
+
+def script(integrate, steps, newton="on", timestep=1e-3, every=1, store=False):
+    """The ball with grav/cut; a dump every ``every`` steps. With ``store`` the
+    forces of the steps STORED (fix store/state, which tallies no energy) are
+    written after the run."""
+    kdk = integrate.startswith("disph/kdk")
+    counters = " f_integrate[1] f_integrate[2]" if kdk else ""
+    state = " f_integrate[1] f_integrate[4]" if kdk else ""
+    stored, keep = "", ""
+    for s in STORED if store else ():
+        keep += f"fix s{s} all store/state {s} fx fy fz\n"
+        stored += f" f_s{s}[1] f_s{s}[2] f_s{s}[3]"
+    final = (f"write_dump all custom final.dump id x y z{stored} modify sort id format float %.17g"
+             if store else "")
+    return f"""
+units lj
+newton {newton}
+atom_style atomic
+atom_modify map array
+boundary f f f
+read_data ball.data
+pair_style grav/cut 1.0 0.1 100
+pair_coeff * *
+neighbor 0.1 nsq
+neigh_modify every 1 delay 0 check yes one 1000
+fix integrate all {integrate}
+{keep}timestep {timestep}
+thermo_style custom step time pe ke etotal{counters}
+thermo_modify norm no format float %.17g
+dump steps all custom {every} steps.dump id x y z vx vy vz fx fy fz{state}
+dump_modify steps sort id format float %.17g
+run {steps}
+{final}
+"""
+
+
+def read_steps(path):
+    """Every snapshot of a text dump (sorted by id): a list of dicts of arrays."""
+    lines = path.read_text().splitlines()
+    snaps, k = [], 0
+    while k < len(lines):
+        n = int(lines[k + 3])
+        names = lines[k + 8].split()[2:]
+        data = np.array([[float(w) for w in line.split()] for line in lines[k + 9:k + 9 + n]])
+        snaps.append({name: data[:, c] for c, name in enumerate(names)})
+        k += 9 + n
+    return snaps
+
+
+def last_thermo(log):
+    """The last thermo row (step time pe ke etotal updates substeps)."""
+    rows = [line.split() for line in log.splitlines()]
+    rows = [r for r in rows if len(r) == 7 and r[0].isdigit()]
+    return [float(w) for w in rows[-1]]
+
+
+BINS = "cfl 0 accel 0.02 dtmax 0.05 bins 6 limiter no tend 0.2"
+
+
+@pytest.fixture(scope="module")
+def bins_all_and_active(ball):
+    """forces all with a dump of every step; forces active with the forces of the
+    steps STORED (no dump between them and the end)."""
+    out = {}
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces all", 2000), str(ball))
+    out["all"] = (read_steps(ball / "steps.dump"), last_thermo(log))
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces active", 2000, every=1000, store=True),
+                  str(ball))
+    out["active"] = (read_last_dump(ball / "final.dump"), last_thermo(log))
+    return out
+
+
+def test_forces_active_leaves_the_trajectories_of_the_ball_unchanged(bins_all_and_active):
+    """The integrator uses the force of a particle only when its step ends, and
+    grav/cut with forces active skips only the pairs of two inactive particles: the
+    positions are those of forces all to the bit. On a step that tallies no energy
+    an active particle gets its whole force and an inactive one none."""
+    snaps_all, th_all = bins_all_and_active["all"]
+    final, th_act = bins_all_and_active["active"]
+    last = int(th_all[0])
+    assert th_act[0] == last > max(STORED)
+    # the bins did spread: fewer particle-updates than sub-steps x N, the same in both
+    updates, substeps = th_act[5], th_act[6]
+    assert updates < 0.9 * substeps * N_BALL
+    assert th_act[5:] == th_all[5:]
+    for c in ("x", "y", "z"):
+        assert np.array_equal(final[c], snaps_all[-1][c])
+    inactive = 0
+    for s in STORED:
+        snap = snaps_all[s]
+        # just kicked: the particles whose new step begins at the present tick
+        begin = snap["f_integrate[4]"]
+        active = begin == begin.max()
+        inactive += np.count_nonzero(~active)
+        for k, c in enumerate(("fx", "fy", "fz")):
+            f = final[f"f_s{s}[{k + 1}]"]
+            assert np.array_equal(f[active], snap[c][active])
+            assert np.all(f[~active] == 0.0)
+    assert inactive > N_BALL / 2
+    # the energy the thermo tallies at the end is the complete one
+    assert th_act[2] == th_all[2]
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_forces_active_on_two_ranks_agrees_with_one(ball, bins_all_and_active, newton):
+    """The pairs with a ghost: with newton on computed on one rank for both
+    members, with newton off by each owner for its own. Positions and the forces
+    of the active particles at the steps STORED as on one rank."""
+    log = lmp_mpi(2, script(f"disph/kdk {BINS} forces active", 2000, newton, every=1000,
+                            store=True), str(ball))
+    assert ranks(log) == 2
+    snaps_all, th_all = bins_all_and_active["all"]
+    one = bins_all_and_active["active"][0]
+    two = read_last_dump(ball / "final.dump")
+    for c in ("x", "y", "z"):
+        assert np.abs(two[c] - one[c]).max() < 1e-12
+    fscale = np.abs(snaps_all[0]["fx"]).max()
+    for s in STORED:
+        begin = snaps_all[s]["f_integrate[4]"]
+        active = begin == begin.max()
+        for k in (1, 2, 3):
+            name = f"f_s{s}[{k}]"
+            assert np.abs(two[name] - one[name])[active].max() < 1e-12 * fscale
+    assert last_thermo(log)[5:] == th_all[5:]
+
+
+def test_one_step_for_all_is_velocity_verlet(ball):
+    """bins 0 with dtmax: the kick-drift-kick of fix nve with the same step."""
+    dt = 0.004
+    lmp_mpi(1, script(f"disph/kdk cfl 0 dtmax {dt} forces active", 50), str(ball))
+    kdk = read_last_dump(ball / "steps.dump")
+    lmp_mpi(1, script("nve", 50, timestep=dt), str(ball))
+    nve = read_last_dump(ball / "steps.dump")
+    assert np.abs(nve["x"]).max() > 0.5
+    moved = np.abs(nve["x"] - read_steps(ball / "steps.dump")[0]["x"]).max()
+    assert moved > 1e-3
+    for c in ("x", "y", "z", "vx", "vy", "vz"):
+        assert np.abs(kdk[c] - nve[c]).max() < 1e-14
