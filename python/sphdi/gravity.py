@@ -286,11 +286,19 @@ def disph_substyle(scheme, keywords=""):
 def evrard_input(scheme="disph", softening=0.05, cutoff=None, accuracy=None, nngb=50,
                  box_half=4.0, t_end=3.0, cfl=0.3, viscosity=(1.0, 2.0), switch="balsara",
                  data_file="evrard.data", thermo_dt=0.05, n=4000, hmax=None, gravity="msm",
-                 msm_modify="", skin=None, dt_keywords=""):
+                 msm_modify="", skin=None, dt_keywords="", integrator=None, thermo_every=50):
     """The LAMMPS input of the Evrard collapse: pair disph (``scheme`` disph or ssph)
     with gravity by pair grav/cut over all pairs (``gravity="direct"``, exact) or
     by pair grav/long + kspace_style msm (``gravity="msm"``), in an open box of
-    half edge ``box_half``; thermo rows every ``thermo_dt`` up to ``t_end``.
+    half edge ``box_half``; thermo rows every ``thermo_dt`` up to ``t_end``, and
+    the particles at ``t_end`` in ``final.dump`` (:func:`radial_profiles`).
+
+    integrator: None for fix sph + fix disph/dt ``cfl`` (with ``dt_keywords``);
+    else the keywords of fix disph/kdk (``cfl`` and ``tend t_end`` added, e.g.
+    "bins 8 limiter 2 forces active"), one run to ``t_end`` with thermo rows every
+    ``thermo_every`` sub-steps (with its particle-updates and sub-steps: the energy
+    of a thermo step is tallied for every pair, so rare rows keep the savings of
+    forces active).
 
     accuracy: absolute RMS force accuracy of MSM (force units); default
     1e-4 * G M m / R^2 with m = 1/n (1e-4 of the initial gravitational force on a
@@ -315,6 +323,15 @@ def evrard_input(scheme="disph", softening=0.05, cutoff=None, accuracy=None, nng
                      kspace_modify=msm_modify))
     grav = pair_block(sph, {1: GAMMA}, field)
     neigh_extra = neigh_keywords(field, n)
+    if integrator is None:
+        integrate = f"fix integrate all sph\nfix dt all disph/dt {cfl}{(' ' + dt_keywords) if dt_keywords else ''}"
+        counters = ""
+    elif dt_keywords:
+        raise ValueError(f"dt_keywords {dt_keywords!r} are keywords of fix disph/dt, which "
+                         "fix disph/kdk replaces: give them in integrator")
+    else:
+        integrate = f"fix integrate all disph/kdk cfl {cfl!r} tend {t_end!r} {integrator}"
+        counters = " f_integrate[1] f_integrate[2]"
     lines = f"""# SPH-DI: Evrard collapse, {scheme}, softened self-gravity ({gravity})
 units lj
 atom_style hybrid sph charge
@@ -322,40 +339,64 @@ atom_modify map array
 boundary f f f
 read_data {data_file}
 {grav}fix h all disph/h {nngb} hmax {hmax!r}
-fix integrate all sph
-fix dt all disph/dt {cfl}{(" " + dt_keywords) if dt_keywords else ""}
+{integrate}
 compute st all disph/atom
 compute rhomax all reduce max c_st[4]
 variable radius atom sqrt(x*x+y*y+z*z)
 compute rout all reduce max v_radius
 variable t equal time
-thermo_style custom step v_t dt ke evdwl ecoul elong pe etotal c_rhomax c_rout
+thermo_style custom step v_t dt ke evdwl ecoul elong pe etotal c_rhomax c_rout{counters}
 thermo_modify norm no flush yes lost error format float %.12g
 neighbor {skin!r} {"nsq" if gravity == "direct" else "bin"}
 neigh_modify every 1 delay 0 check yes{neigh_extra}
 timestep 1e-4
 """
+    if integrator is not None:
+        lines += f"thermo {thermo_every}\nrun 100000000 post no\n"
     # thermo output every thermo_dt of simulated time
     k = 1
     t = thermo_dt
-    while t <= t_end + 1e-12:
+    while integrator is None and t <= t_end + 1e-12:
         lines += f"fix stop all halt 1 v_t >= {t!r} error continue\nrun 100000000 post no\nunfix stop\n"
         # fix halt stops before the thermo output of its last step: print that state
         lines += "run 0 post no\n"
         k += 1
         t = k * thermo_dt
-    return lines
+    return lines + f"write_dump all custom final.dump id x y z vx vy vz mass {DUMP_COLUMNS}\n"
 
 
 THERMO_NAMES = ["step", "time", "dt", "ke", "ethermal", "ecoul", "elong", "pe", "etotal", "rhomax",
                 "rmax"]
+# the density and specific energy of compute disph/atom, named
+DUMP_COLUMNS = ("c_st[4] c_st[5] modify sort id format float %.17g "
+                "colname c_st[4] rho colname c_st[5] u")
 
 
-def parse_thermo(log_text):
-    """Thermo rows (step v_t dt ke evdwl ecoul elong pe etotal c_rhomax c_rout) of a log."""
-    out = run.parse_thermo(log_text, THERMO_NAMES)
+def parse_thermo(log_text, counters=False):
+    """Thermo rows (step v_t dt ke evdwl ecoul elong pe etotal c_rhomax c_rout, with
+    ``counters`` also fix disph/kdk's particle-updates and sub-steps) of a log."""
+    names = THERMO_NAMES + (["updates", "substeps"] if counters else [])
+    out = run.parse_thermo(log_text, names)
     if out:
         out["egrav"] = out["ecoul"] + out["elong"]
+    return out
+
+
+def radial_profiles(dump_path, edges, gamma=GAMMA):
+    """The mean density, entropic function A = (gamma - 1) u / rho^(gamma - 1) and
+    radial velocity in the shells ``edges`` of the radius (about the centre of mass)
+    of a dump written by :func:`evrard_input`: {"r": centres, "rho", "A", "vr"}."""
+    snap = lammps_data.read_dump(dump_path)[-1]
+    x = np.stack([snap["x"], snap["y"], snap["z"]], axis=1)
+    v = np.stack([snap["vx"], snap["vy"], snap["vz"]], axis=1)
+    m = snap["mass"]
+    x = x - (m[:, None] * x).sum(axis=0) / m.sum()
+    r = np.linalg.norm(x, axis=1)
+    vr = np.einsum("ij,ij->i", x, v) / np.maximum(r, 1e-300)
+    out = {}
+    for name, q in (("rho", snap["rho"]), ("A", (gamma - 1.0) * snap["u"] / snap["rho"] ** (gamma - 1.0)),
+                    ("vr", vr)):
+        out["r"], out[name] = analysis.binned(r, q, edges)
     return out
 
 
@@ -376,7 +417,7 @@ def run_evrard(workdir, n=4000, scheme="disph", nprocs=1, seed=1, executable=Non
         fh.write(script)
     wall = run.execute("in.evrard", workdir, nprocs, executable)
     with open(os.path.join(workdir, "log.lammps")) as fh:
-        thermo = parse_thermo(fh.read())
+        thermo = parse_thermo(fh.read(), counters=kwargs.get("integrator") is not None)
     thermo["wall"] = wall
     thermo["n"] = scene.n
     return thermo
@@ -427,6 +468,9 @@ def parser():
     e.add_argument("--np", type=int, default=1, help="MPI ranks")
     e.add_argument("--executable", default=None, help="LAMMPS binary (default: this lmp)")
     e.add_argument("--dt-keywords", default="", help="extra keywords of fix disph/dt")
+    e.add_argument("--integrator", default=None,
+                   help="fix disph/kdk with these keywords instead of fix sph + fix disph/dt "
+                        "(e.g. 'bins 8 limiter 2 forces active'; '' for one step for all)")
     e.add_argument("--out", default="out/gravity", help="directory of the runs, plot and summary")
     pl = sub.add_parser("plot", help="plots and summary from the logs of earlier runs")
     pl.add_argument("--out", default="out/gravity", help="directory of the plot and summary")
@@ -459,7 +503,8 @@ def main(argv=None):
         for scheme in args.schemes.split(","):
             th = run_evrard(os.path.join(args.out, f"evrard_{scheme}"), n=args.n, scheme=scheme,
                             nprocs=args.np, executable=args.executable, softening=soft,
-                            t_end=args.t, gravity=args.gravity, dt_keywords=args.dt_keywords)
+                            t_end=args.t, gravity=args.gravity, dt_keywords=args.dt_keywords,
+                            integrator=args.integrator)
             results[scheme] = th
             print(f"{scheme}: N = {th['n']}, {int(th['step'][-1])} steps, wall {th['wall']:.0f} s, "
                   f"energy drift {100 * analysis.energy_error(th):.3f}%, max compression at t = "

@@ -20,6 +20,7 @@ PairStyle(grav/cut,PairGravCut);
 #    include "pair.h"
 
 #    include <cmath>
+#    include <vector>
 
 namespace LAMMPS_NS {
 
@@ -49,6 +50,7 @@ class PairGravCut : public Pair {
   double **soft, **cut;    // per type pair, 1..ntypes
   // fix disph/kdk with forces active (nullptr: forces on all particles)
   const FixDISPHKDK *integrator;
+  std::vector<unsigned char> takes_force;    // per atom, owned and ghost: see pair_loop
 
   // the integrator above, found at init (both styles' init_style)
   void find_integrator();
@@ -72,19 +74,26 @@ class PairGravCut : public Pair {
 
 template <class Potential> void PairGravCut::pair_loop(int eflag, Potential potential)
 {
-  double **x              = atom->x;
-  double **f              = atom->f;
-  const int *type         = atom->type;
-  const double *rmass     = atom->rmass_flag ? atom->rmass : nullptr;
-  const double *mass      = atom->mass;
-  const int nlocal        = atom->nlocal;
-  const int newton_pair   = force->newton_pair;
-  double ecoul            = 0.0;
+  double **x            = atom->x;
+  double **f            = atom->f;
+  const int *type       = atom->type;
+  const double *rmass   = atom->rmass_flag ? atom->rmass : nullptr;
+  const double *mass    = atom->mass;
+  const int nlocal      = atom->nlocal;
+  const int newton_pair = force->newton_pair;
+  double ecoul          = 0.0;
+  // which atoms take a force (owned: active; ghosts: with newton on), once per
+  // call: a byte per atom is read in the pair loop rather than the fix's state
   const FixDISPHKDK *only = evflag ? nullptr : integrator;
+  const int nall          = nlocal + atom->nghost;
+  takes_force.resize(nall);
+  for (int i = 0; i < nlocal; i++) takes_force[i] = !only || only->is_active(i) ? 1 : 0;
+  for (int i = nlocal; i < nall; i++) takes_force[i] = newton_pair ? 1 : 0;
+  const unsigned char *takes = takes_force.data();
 
   for (int ii = 0; ii < list->inum; ii++) {
     const int i         = list->ilist[ii];
-    const bool active_i = !only || only->is_active(i);
+    const bool active_i = takes[i] != 0;
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const int itype      = type[i];
     const double gmi     = G * (rmass ? rmass[i] : mass[itype]);
@@ -97,7 +106,8 @@ template <class Potential> void PairGravCut::pair_loop(int eflag, Potential pote
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       // j takes the force: an active owned atom, or a ghost whose owner gets it
-      const bool to_j = j < nlocal ? (!only || only->is_active(j)) : newton_pair != 0;
+      // (without forces active: every owned atom, and ghosts with newton on)
+      const bool to_j = takes[j] != 0;
       if (!active_i && !to_j) continue;
       const double delx = xi - x[j][0];
       const double dely = yi - x[j][1];
