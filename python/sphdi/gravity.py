@@ -17,7 +17,10 @@ Command line (full-size run with plots, not part of the CI tests)::
 runs DISPH and SSPH and writes ``out/gravity/evrard_<scheme>/`` (data, input,
 log) and ``out/gravity/evrard_energy.png`` / ``evrard_summary.json`` (kinetic,
 thermal, potential and total energy, the time of maximum compression); ``plot``
-redraws them from the logs of earlier runs.
+redraws them from the logs of earlier runs. ``--integrator "bins 8 limiter 2
+forces active"`` integrates with fix disph/kdk (individual time steps) instead
+of fix sph + fix disph/dt; :func:`radial_profiles` gives the shell profiles of
+the final state.
 """
 import argparse
 import dataclasses

@@ -165,3 +165,42 @@ def test_one_step_for_all_is_velocity_verlet(ball):
     assert moved > 1e-3
     for c in ("x", "y", "z", "vx", "vy", "vz"):
         assert np.abs(kdk[c] - nve[c]).max() < 1e-14
+
+
+def test_evrard_with_bins_and_forces_active_follows_one_step_for_all(tmp_path):
+    """The Evrard collapse (533 particles, SSPH, direct gravity, t = 0.8, infall
+    at about 0.8 of the free-fall speed) with fix disph/kdk: bins 8 limiter 2
+    forces active against one step for all. Measured: 0.57 of the
+    particle-updates, energy error 7.9e-3 against 1.9e-3, shell profiles within
+    2.6 % (density), 1.3 % (entropic function), 0.008 (radial velocity)."""
+    from sphdi import analysis
+    from sphdi import gravity as gv
+
+    edges = np.geomspace(0.08, 1.0, 6)
+    out = {}
+    for name, integrator in (("global", ""), ("bins", "bins 8 limiter 2 forces active")):
+        directory = tmp_path / name
+        th = gv.run_evrard(str(directory), n=500, scheme="ssph", gravity="direct", softening=0.12,
+                           t_end=0.8, integrator=integrator)
+        assert "halt" not in (directory / "in.evrard").read_text()
+        assert th["time"][-1] == pytest.approx(0.8, abs=1e-12)
+        out[name] = th, gv.radial_profiles(directory / "final.dump", edges)
+    (th_g, g), (th_b, b) = out["global"], out["bins"]
+    # one step for all updates every particle on every step
+    assert th_g["updates"][-1] == th_g["substeps"][-1] * th_g["n"]
+    assert th_b["updates"][-1] < 0.65 * th_g["updates"][-1]
+    assert analysis.energy_error(th_g) < 4e-3
+    assert analysis.energy_error(th_b) < 1.5e-2
+    # the collapse is under way: infall in every shell, a dense centre
+    assert np.all(g["vr"] < -0.1) and g["rho"][0] > 5.0
+    assert np.array_equal(g["r"], b["r"])
+    assert np.abs(b["rho"] / g["rho"] - 1).max() < 0.05
+    assert np.abs(b["A"] / g["A"] - 1).max() < 0.03
+    assert np.abs(b["vr"] - g["vr"]).max() < 0.02
+
+
+def test_evrard_input_refuses_fix_disph_dt_keywords_with_fix_disph_kdk():
+    from sphdi import gravity as gv
+
+    with pytest.raises(ValueError, match="dt_keywords"):
+        gv.evrard_input(integrator="bins 4", dt_keywords="accel 0.1")
