@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from mpi_run import lmp_mpi, ranks, read_last_dump
+from test_kdk import read_steps
 
 N_BALL = 300
 
@@ -61,19 +62,6 @@ dump_modify steps sort id format float %.17g
 run {steps}
 {final}
 """
-
-
-def read_steps(path):
-    """Every snapshot of a text dump (sorted by id): a list of dicts of arrays."""
-    lines = path.read_text().splitlines()
-    snaps, k = [], 0
-    while k < len(lines):
-        n = int(lines[k + 3])
-        names = lines[k + 8].split()[2:]
-        data = np.array([[float(w) for w in line.split()] for line in lines[k + 9:k + 9 + n]])
-        snaps.append({name: data[:, c] for c, name in enumerate(names)})
-        k += 9 + n
-    return snaps
 
 
 def last_thermo(log):
