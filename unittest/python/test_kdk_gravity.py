@@ -21,19 +21,32 @@ def ball(tmp_path_factory):
     lines = ["cold ball", "", f"{N_BALL} atoms", "1 atom types", "",
              "-4 4 xlo xhi", "-4 4 ylo yhi", "-4 4 zlo zhi", "", "Masses", "",
              f"1 {1.0 / N_BALL!r}", "", "Atoms # atomic", ""]
-    lines += [f"{k + 1} 1 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
-    (directory / "ball.data").write_text("\n".join(lines) + "\n")
+    atoms = [f"{k + 1} 1 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
+    (directory / "ball.data").write_text("\n".join(lines + atoms) + "\n")
+    # with charges (zero: grav/long sets them from the masses)
+    atoms = [f"{k + 1} 1 0 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
+    lines[-2] = "Atoms # charge"
+    (directory / "ball_q.data").write_text("\n".join(lines + atoms) + "\n")
     return directory
+
+
+# the direct sum, and the real-space part of grav/long with a coarse MSM for the rest
+GRAVITY = {
+    "cut": ("atomic", "ball.data", "pair_style grav/cut 1.0 0.1 100\npair_coeff * *"),
+    "msm": ("charge", "ball_q.data", "pair_style grav/long 1.0 0.1 0.6\npair_coeff * *\n"
+            "kspace_style msm 1e-3\nkspace_modify cutoff/adjust no mesh 8 8 8 order 4"),
+}
 
 
 STORED = (53, 54, 55)    # the steps of the forces fix store/state keeps (below)
 
 
-def script(integrate, steps, newton="on", timestep=1e-3, every=1, store=False):
+def script(integrate, steps, newton="on", timestep=1e-3, every=1, store=False, gravity="cut"):
     """The ball with grav/cut; a dump every ``every`` steps. With ``store`` the
     forces of the steps STORED (fix store/state, which tallies no energy) are
     written after the run."""
     kdk = integrate.startswith("disph/kdk")
+    style, data, pair = GRAVITY[gravity]
     counters = " f_integrate[1] f_integrate[2]" if kdk else ""
     state = " f_integrate[1] f_integrate[4]" if kdk else ""
     stored, keep = "", ""
@@ -45,13 +58,12 @@ def script(integrate, steps, newton="on", timestep=1e-3, every=1, store=False):
     return f"""
 units lj
 newton {newton}
-atom_style atomic
+atom_style {style}
 atom_modify map array
 boundary f f f
-read_data ball.data
-pair_style grav/cut 1.0 0.1 100
-pair_coeff * *
-neighbor 0.1 nsq
+read_data {data}
+{pair}
+neighbor 0.1 {"nsq" if gravity == "cut" else "bin"}
 neigh_modify every 1 delay 0 check yes one 1000
 fix integrate all {integrate}
 {keep}timestep {timestep}
@@ -139,6 +151,30 @@ def test_forces_active_on_two_ranks_agrees_with_one(ball, bins_all_and_active, n
             name = f"f_s{s}[{k}]"
             assert np.abs(two[name] - one[name])[active].max() < 1e-12 * fscale
     assert last_thermo(log)[5:] == th_all[5:]
+
+
+def test_grav_long_filters_its_pairs_and_computes_kspace_for_all(ball):
+    """grav/long + MSM with forces active: the trajectories of forces all to the
+    bit; at the steps STORED the active particles get their whole force, the
+    inactive ones the kspace part only (not zero, not their whole force)."""
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces all", 2000, gravity="msm"), str(ball))
+    snaps = read_steps(ball / "steps.dump")
+    lmp_mpi(1, script(f"disph/kdk {BINS} forces active", 2000, every=1000, store=True,
+                      gravity="msm"), str(ball))
+    final = read_last_dump(ball / "final.dump")
+    assert len(snaps) == last_thermo(log)[0] + 1 > max(STORED)
+    for c in ("x", "y", "z"):
+        assert np.array_equal(final[c], snaps[-1][c])
+    for s in STORED:
+        begin = snaps[s]["f_integrate[4]"]
+        active = begin == begin.max()
+        assert 0 < np.count_nonzero(active) < N_BALL
+        f = np.stack([final[f"f_s{s}[{k}]"] for k in (1, 2, 3)], axis=1)
+        f_all = np.stack([snaps[s][c] for c in ("fx", "fy", "fz")], axis=1)
+        assert np.array_equal(f[active], f_all[active])
+        kspace_only = np.linalg.norm(f[~active], axis=1)
+        assert np.all(kspace_only > 0.0)
+        assert np.all(np.linalg.norm(f[~active] - f_all[~active], axis=1) > 1e-3 * kspace_only)
 
 
 def test_one_step_for_all_is_velocity_verlet(ball):
