@@ -1,0 +1,230 @@
+"""fix disph/kdk with self-gravity (pair grav/cut): a cold uniform ball, whose
+acceleration limits spread the particles over several time bins."""
+import numpy as np
+import pytest
+
+from mpi_run import lmp_mpi, ranks, read_last_dump
+from test_kdk import read_steps
+
+N_BALL = 300
+
+
+@pytest.fixture(scope="module")
+def ball(tmp_path_factory):
+    """N_BALL particles of mass 1/N_BALL at rest, uniform in the unit sphere: the
+    acceleration G M r / R^3 grows outward, so accel gives the outer particles the
+    small steps and the inner ones dtmax."""
+    directory = tmp_path_factory.mktemp("kdk_ball")
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-1.0, 1.0, (4 * N_BALL, 3))
+    x = x[np.linalg.norm(x, axis=1) < 1.0][:N_BALL]
+    lines = ["cold ball", "", f"{N_BALL} atoms", "1 atom types", "",
+             "-4 4 xlo xhi", "-4 4 ylo yhi", "-4 4 zlo zhi", "", "Masses", "",
+             f"1 {1.0 / N_BALL!r}", "", "Atoms # atomic", ""]
+    atoms = [f"{k + 1} 1 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
+    (directory / "ball.data").write_text("\n".join(lines + atoms) + "\n")
+    # with charges (zero: grav/long sets them from the masses)
+    atoms = [f"{k + 1} 1 0 {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}" for k, p in enumerate(x)]
+    lines[-2] = "Atoms # charge"
+    (directory / "ball_q.data").write_text("\n".join(lines + atoms) + "\n")
+    return directory
+
+
+# the direct sum, and the real-space part of grav/long with a coarse MSM for the rest
+GRAVITY = {
+    "cut": ("atomic", "ball.data", "pair_style grav/cut 1.0 0.1 100\npair_coeff * *"),
+    "msm": ("charge", "ball_q.data", "pair_style grav/long 1.0 0.1 0.6\npair_coeff * *\n"
+            "kspace_style msm 1e-3\nkspace_modify cutoff/adjust no mesh 8 8 8 order 4"),
+}
+
+
+STORED = (53, 54, 55)    # the steps of the forces fix store/state keeps (below)
+
+
+def script(integrate, steps, newton="on", timestep=1e-3, every=1, store=False, gravity="cut"):
+    """The ball with grav/cut; a dump every ``every`` steps. With ``store`` the
+    forces of the steps STORED (fix store/state, which tallies no energy) are
+    written after the run."""
+    kdk = integrate.startswith("disph/kdk")
+    style, data, pair = GRAVITY[gravity]
+    counters = " f_integrate[1] f_integrate[2]" if kdk else ""
+    state = " f_integrate[1] f_integrate[4]" if kdk else ""
+    stored, keep = "", ""
+    for s in STORED if store else ():
+        keep += f"fix s{s} all store/state {s} fx fy fz\n"
+        stored += f" f_s{s}[1] f_s{s}[2] f_s{s}[3]"
+    final = (f"write_dump all custom final.dump id x y z{stored} modify sort id format float %.17g"
+             if store else "")
+    return f"""
+units lj
+newton {newton}
+atom_style {style}
+atom_modify map array
+boundary f f f
+read_data {data}
+{pair}
+neighbor 0.1 {"nsq" if gravity == "cut" else "bin"}
+neigh_modify every 1 delay 0 check yes one 1000
+fix integrate all {integrate}
+{keep}timestep {timestep}
+thermo_style custom step time pe ke etotal{counters}
+thermo_modify norm no format float %.17g
+dump steps all custom {every} steps.dump id x y z vx vy vz fx fy fz{state}
+dump_modify steps sort id format float %.17g
+run {steps}
+{final}
+"""
+
+
+def last_thermo(log):
+    """The last thermo row (step time pe ke etotal updates substeps)."""
+    rows = [line.split() for line in log.splitlines()]
+    rows = [r for r in rows if len(r) == 7 and r[0].isdigit()]
+    return [float(w) for w in rows[-1]]
+
+
+BINS = "cfl 0 accel 0.02 dtmax 0.05 bins 6 limiter no tend 0.2"
+
+
+@pytest.fixture(scope="module")
+def bins_all_and_active(ball):
+    """forces all with a dump of every step; forces active with the forces of the
+    steps STORED (no dump between them and the end)."""
+    out = {}
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces all", 2000), str(ball))
+    out["all"] = (read_steps(ball / "steps.dump"), last_thermo(log))
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces active", 2000, every=1000, store=True),
+                  str(ball))
+    out["active"] = (read_last_dump(ball / "final.dump"), last_thermo(log))
+    return out
+
+
+def test_forces_active_leaves_the_trajectories_of_the_ball_unchanged(bins_all_and_active):
+    """The integrator uses the force of a particle only when its step ends, and
+    grav/cut with forces active skips only the pairs of two inactive particles: the
+    positions are those of forces all to the bit. On a step that tallies no energy
+    an active particle gets its whole force and an inactive one none."""
+    snaps_all, th_all = bins_all_and_active["all"]
+    final, th_act = bins_all_and_active["active"]
+    last = int(th_all[0])
+    assert th_act[0] == last > max(STORED)
+    # the bins did spread: fewer particle-updates than sub-steps x N, the same in both
+    updates, substeps = th_act[5], th_act[6]
+    assert updates < 0.9 * substeps * N_BALL
+    assert th_act[5:] == th_all[5:]
+    for c in ("x", "y", "z"):
+        assert np.array_equal(final[c], snaps_all[-1][c])
+    inactive = 0
+    for s in STORED:
+        snap = snaps_all[s]
+        # just kicked: the particles whose new step begins at the present tick
+        begin = snap["f_integrate[4]"]
+        active = begin == begin.max()
+        inactive += np.count_nonzero(~active)
+        for k, c in enumerate(("fx", "fy", "fz")):
+            f = final[f"f_s{s}[{k + 1}]"]
+            assert np.array_equal(f[active], snap[c][active])
+            assert np.all(f[~active] == 0.0)
+    assert inactive > N_BALL / 2
+    # the energy the thermo tallies at the end is the complete one
+    assert th_act[2] == th_all[2]
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_forces_active_on_two_ranks_agrees_with_one(ball, bins_all_and_active, newton):
+    """The pairs with a ghost: with newton on computed on one rank for both
+    members, with newton off by each owner for its own. Positions and the forces
+    of the active particles at the steps STORED as on one rank."""
+    log = lmp_mpi(2, script(f"disph/kdk {BINS} forces active", 2000, newton, every=1000,
+                            store=True), str(ball))
+    assert ranks(log) == 2
+    snaps_all, th_all = bins_all_and_active["all"]
+    one = bins_all_and_active["active"][0]
+    two = read_last_dump(ball / "final.dump")
+    for c in ("x", "y", "z"):
+        assert np.abs(two[c] - one[c]).max() < 1e-12
+    fscale = np.abs(snaps_all[0]["fx"]).max()
+    for s in STORED:
+        begin = snaps_all[s]["f_integrate[4]"]
+        active = begin == begin.max()
+        for k in (1, 2, 3):
+            name = f"f_s{s}[{k}]"
+            assert np.abs(two[name] - one[name])[active].max() < 1e-12 * fscale
+    assert last_thermo(log)[5:] == th_all[5:]
+
+
+def test_grav_long_filters_its_pairs_and_computes_kspace_for_all(ball):
+    """grav/long + MSM with forces active: the trajectories of forces all to the
+    bit; at the steps STORED the active particles get their whole force, the
+    inactive ones the kspace part only (not zero, not their whole force)."""
+    log = lmp_mpi(1, script(f"disph/kdk {BINS} forces all", 2000, gravity="msm"), str(ball))
+    snaps = read_steps(ball / "steps.dump")
+    lmp_mpi(1, script(f"disph/kdk {BINS} forces active", 2000, every=1000, store=True,
+                      gravity="msm"), str(ball))
+    final = read_last_dump(ball / "final.dump")
+    assert len(snaps) == last_thermo(log)[0] + 1 > max(STORED)
+    for c in ("x", "y", "z"):
+        assert np.array_equal(final[c], snaps[-1][c])
+    for s in STORED:
+        begin = snaps[s]["f_integrate[4]"]
+        active = begin == begin.max()
+        assert 0 < np.count_nonzero(active) < N_BALL
+        f = np.stack([final[f"f_s{s}[{k}]"] for k in (1, 2, 3)], axis=1)
+        f_all = np.stack([snaps[s][c] for c in ("fx", "fy", "fz")], axis=1)
+        assert np.array_equal(f[active], f_all[active])
+        kspace_only = np.linalg.norm(f[~active], axis=1)
+        assert np.all(kspace_only > 0.0)
+        assert np.all(np.linalg.norm(f[~active] - f_all[~active], axis=1) > 1e-3 * kspace_only)
+
+
+def test_one_step_for_all_is_velocity_verlet(ball):
+    """bins 0 with dtmax: the kick-drift-kick of fix nve with the same step."""
+    dt = 0.004
+    lmp_mpi(1, script(f"disph/kdk cfl 0 dtmax {dt} forces active", 50), str(ball))
+    kdk = read_last_dump(ball / "steps.dump")
+    lmp_mpi(1, script("nve", 50, timestep=dt), str(ball))
+    nve = read_last_dump(ball / "steps.dump")
+    assert np.abs(nve["x"]).max() > 0.5
+    moved = np.abs(nve["x"] - read_steps(ball / "steps.dump")[0]["x"]).max()
+    assert moved > 1e-3
+    for c in ("x", "y", "z", "vx", "vy", "vz"):
+        assert np.abs(kdk[c] - nve[c]).max() < 1e-14
+
+
+def test_evrard_with_bins_and_forces_active_follows_one_step_for_all(tmp_path):
+    """The Evrard collapse (533 particles, SSPH, direct gravity, t = 0.8, infall
+    at about 0.8 of the free-fall speed) with fix disph/kdk: bins 8 limiter 2
+    forces active against one step for all. Measured: 0.57 of the
+    particle-updates, energy error 7.9e-3 against 1.9e-3, shell profiles within
+    2.6 % (density), 1.3 % (entropic function), 0.008 (radial velocity)."""
+    from sphdi import analysis
+    from sphdi import gravity as gv
+
+    edges = np.geomspace(0.08, 1.0, 6)
+    out = {}
+    for name, integrator in (("global", ""), ("bins", "bins 8 limiter 2 forces active")):
+        directory = tmp_path / name
+        th = gv.run_evrard(str(directory), n=500, scheme="ssph", gravity="direct", softening=0.12,
+                           t_end=0.8, integrator=integrator)
+        assert "halt" not in (directory / "in.evrard").read_text()
+        assert th["time"][-1] == pytest.approx(0.8, abs=1e-12)
+        out[name] = th, gv.radial_profiles(directory / "final.dump", edges)
+    (th_g, g), (th_b, b) = out["global"], out["bins"]
+    # one step for all updates every particle on every step
+    assert th_g["updates"][-1] == th_g["substeps"][-1] * th_g["n"]
+    assert th_b["updates"][-1] < 0.65 * th_g["updates"][-1]
+    assert analysis.energy_error(th_g) < 4e-3
+    assert analysis.energy_error(th_b) < 1.5e-2
+    # the collapse is under way: infall in every shell, a dense centre
+    assert np.all(g["vr"] < -0.1) and g["rho"][0] > 5.0
+    assert np.array_equal(g["r"], b["r"])
+    assert np.abs(b["rho"] / g["rho"] - 1).max() < 0.05
+    assert np.abs(b["A"] / g["A"] - 1).max() < 0.03
+    assert np.abs(b["vr"] - g["vr"]).max() < 0.02
+
+
+def test_evrard_input_refuses_fix_disph_dt_keywords_with_fix_disph_kdk():
+    from sphdi import gravity as gv
+
+    with pytest.raises(ValueError, match="dt_keywords"):
+        gv.evrard_input(integrator="bins 4", dt_keywords="accel 0.1")
