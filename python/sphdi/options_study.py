@@ -1,22 +1,27 @@
 """What the accuracy options of pair disph buy, measured on small cases.
 
-    python -m sphdi.options_study {sedov,contact,sod,kh} [--set accuracy|switches] [--out out/options] [--n N]
+    python -m sphdi.options_study {sedov,noh,contact,sod,kh,mcnally,square} [--set accuracy|switches]
+                                  [--out out/options] [--n N]
 
 Each study runs its cases through the drivers of :mod:`sphdi.extremes` (3-D Sedov
-blast, equal-mass high-contrast contact) or :mod:`sphdi.validate` (3-D Sod tube, the
-sharp 4:1 Kelvin-Helmholtz test in 2-D) once per pair disph option set of the
-chosen list of :data:`OPTIONS`, and prints a markdown table of the numbers the docs
-quote: the set *accuracy* (conduction, energy exponents; doc/stability.md, "Strong
-shocks and contacts: the options measured"; doc/validation.md, "Artificial
-conduction") and the set *switches* (the viscosity switches none, balsara, mm97,
-cd10 of DISPH; doc/validation.md, "Viscosity switches").  Each run is a few seconds
-to ~2 min.
+blast, 2-D Noh implosion, equal-mass high-contrast contact) or :mod:`sphdi.validate`
+(3-D Sod tube, the sharp 4:1 Kelvin-Helmholtz test in 2-D, the Kelvin-Helmholtz test
+of McNally, Lyra & Passy 2012 in 2-D, the 2-D hydrostatic square) once per pair
+disph option set of the chosen list of :data:`OPTIONS`, and prints a markdown table
+of the numbers the docs quote: the set *accuracy* (conduction, energy exponents;
+doc/stability.md, "Strong shocks and contacts: the options measured";
+doc/validation.md, "Artificial conduction") and the set *switches* (the viscosity
+switches none, balsara, mm97, cd10 and conduction; doc/validation.md, "Viscosity
+switches").  Each run is a few seconds to ~2 min, except McNally at n = 256 (~100k
+particles, ~7 min per option).
 """
 import argparse
 import json
 import os
 
 SWITCHES = tuple(("disph", f"switch {s}") for s in ("none", "balsara", "mm97", "cd10"))
+# the time-dependent switches with conduction
+QUIET = (("disph", "switch mm97 conduction 1 price"), ("disph", "switch cd10 conduction 1 price"))
 # (formulation, pair disph keywords) of each study, per option set
 OPTIONS = {
     "accuracy": {
@@ -29,13 +34,20 @@ OPTIONS = {
                     ("ssph", ""), ("ssph", "conduction 1 price")),
         "sod": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
         "kh": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
+        "mcnally": (("disph", ""), ("disph", "conduction 1 price"), ("ssph", ""), ("ssph", "conduction 1 price")),
     },
     # the Sedov blast also with the other switch's alpha_max: what keeps DISPH running
+    # the quiet flows and the McNally layer: the time-dependent switches against the
+    # Balsara switch, also with conduction (the McNally runs keep its wendland2/60)
     "switches": {"sedov": SWITCHES + (("disph", "switch mm97 alpha_max 2"), ("disph", "switch cd10 alpha_max 1")),
-                 "contact": SWITCHES, "sod": SWITCHES, "kh": SWITCHES},
+                 "contact": SWITCHES, "sod": SWITCHES + QUIET, "kh": SWITCHES, "noh": SWITCHES + QUIET,
+                 "square": SWITCHES + QUIET,
+                 "mcnally": (("disph", "switch balsara"), ("disph", "switch mm97"), ("disph", "switch cd10"),
+                             ("disph", "switch cd10 conduction 1 price"), ("ssph", "switch cd10"),
+                             ("disph", "switch mm97 alpha_min 0 balsara yes"))},
 }
-DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32},
-             "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32}}
+DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},
+             "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64}}
 # the contacts of each set: (density ratio, resolution as a fraction of n), and their end
 CONTACTS = {"accuracy": (((10, 1), (100, 2)), 1.0), "switches": (((10, 1),), 0.5)}
 
@@ -48,11 +60,11 @@ def _g(value):
     return "" if value is None else f"{value:.3g}"
 
 
-def sedov(n, out, option_set):
+def sedov(n, out, option_set, cases):
     """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
     from . import extremes
     rows = []
-    for scheme, extra in OPTIONS[option_set]["sedov"]:
+    for scheme, extra in cases:
         rec = extremes.sedov_case(3, n, scheme, extra, out)
         num = rec["numbers"]
         rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
@@ -63,14 +75,14 @@ def sedov(n, out, option_set):
     return head, rows
 
 
-def contact(n, out, option_set):
+def contact(n, out, option_set, cases):
     """The equal-mass square at the density ratios of the set (accuracy: 10 with n
     outside and 100 with n/2, to t = 1; switches: 10 with n, to t = 0.5)."""
     from . import extremes
     rows = []
     ratios, t_end = CONTACTS[option_set]
     for ratio, fraction in ratios:
-        for scheme, extra in OPTIONS[option_set]["contact"]:
+        for scheme, extra in cases:
             rec = extremes.contact_case(n // fraction, ratio, "spacing", scheme, out, t_end=t_end, pair_extra=extra)
             num = rec["numbers"]
             rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")),
@@ -80,18 +92,18 @@ def contact(n, out, option_set):
     return head, rows
 
 
-def _validation_rows(study, option_set, out, run, row):
-    """One row per option of ``study`` in ``option_set``: ``run(scheme, {"extra_pair":
+def _validation_rows(cases, out, run, row):
+    """One row per (scheme, keywords) of ``cases``: ``run(scheme, {"extra_pair":
     keywords}, out_dir)`` gives the record of :mod:`sphdi.validate`, ``row(record)`` its cells."""
     rows = []
-    for scheme, extra in OPTIONS[option_set][study]:
+    for scheme, extra in cases:
         label = _label(scheme, extra)
         rec = run(scheme, {"extra_pair": extra}, os.path.join(out, label.replace(" ", "_")))
         rows.append([label] + row(rec))
     return rows
 
 
-def sod(n, out, option_set):
+def sod(n, out, option_set, cases):
     """The 3-D Sod tube (gamma 1.4, glass, t = 0.2) at n_left = n."""
     from . import validate
 
@@ -104,10 +116,10 @@ def sod(n, out, option_set):
             [f"{rec.get('wall', 0):.0f}"]
 
     head = ["option", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "energy error", "wall [s]"]
-    return head, _validation_rows("sod", option_set, out, run, row)
+    return head, _validation_rows(cases, out, run, row)
 
 
-def kh(n, out, option_set):
+def kh(n, out, option_set, cases):
     """The sharp 4:1 Kelvin-Helmholtz test in 2-D (glass), to 2 tau_KH."""
     from . import validate
 
@@ -123,10 +135,74 @@ def kh(n, out, option_set):
 
     head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
             "wall [s]"]
-    return head, _validation_rows("kh", option_set, out, run, row)
+    return head, _validation_rows(cases, out, run, row)
 
 
-STUDIES = {"sedov": sedov, "contact": contact, "sod": sod, "kh": kh}
+def mcnally(n, out, option_set, cases):
+    """The Kelvin-Helmholtz test of McNally, Lyra & Passy (2012) in 2-D at n
+    (validate's scene, options wendland2/60 and deviation from their reference)."""
+    from . import validate
+
+    def run(scheme, options, where):
+        return validate.mcnally((n,), schemes=(scheme,), out=where, options=options, log=lambda *a: None)[0]
+
+    def row(rec):
+        if "failed" in rec:
+            return ["failed: " + rec["failed"][:80], "", "", "", ""]
+        return [f"{100 * rec['deviation']:.0f}%", f"{100 * rec['deviation_t1']:.0f}%", f"{rec['M_1_5']:.4f}",
+                _g(rec.get("energy_error")), f"{rec.get('wall', 0):.0f}"]
+
+    head = ["option", "max dev. 0.5<=t<=1.5", "dev. at t=1", "M(1.5) (ref 0.148)", "energy error", "wall [s]"]
+    return head, _validation_rows(cases, out, run, row)
+
+
+def noh(n, out, option_set, cases):
+    """The 2-D Noh implosion (cold gas falling in at v0 = 1) at n, to t = 0.6."""
+    from . import extremes
+    rows = []
+    for scheme, extra in cases:
+        rec = extremes.noh_case(2, n, scheme, extra, out)
+        num = rec["numbers"]
+        rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
+                     _g(num.get("post-shock rho/rho_post-1")), _g(num.get("centre u err (wall heating)")),
+                     _g(num.get("pre-shock rho err")), _g(num.get("dE/E")), str(rec["steps"]), f"{rec['wall']:.0f}",
+                     rec["why"][:90] if rec["outcome"] == "failed" else ""])
+    head = ["option", "survives", "post-shock rho/rho_post - 1", "centre u err", "pre-shock rho err", "dE/E",
+            "steps", "wall [s]", "failure"]
+    return head, rows
+
+
+def square(n, out, option_set, cases):
+    """The 2-D hydrostatic square (rho 4 | 1, P = 2.5, glass) at n, to t = 2."""
+    from . import validate
+    times = (1.0, 2.0)
+
+    def run(scheme, options, where):
+        return validate.square({"2d": (n,)}, schemes=(scheme,), out=where, times=times, options=options,
+                               log=lambda *a: None)[0]
+
+    def row(rec):
+        return [_g(rec.get(f"{k}@2")) for k in ("inside_fraction", "corner_retention", "v_rms", "p_l1")] + \
+            [_g(rec.get("energy_error")), f"{rec.get('wall', 0):.0f}"]
+
+    head = ["option", "inside t=2", "corner retention t=2", "v_rms t=2", "L1(P-2.5) t=2", "energy error", "wall [s]"]
+    return head, _validation_rows(cases, out, run, row)
+
+
+STUDIES = {"sedov": sedov, "noh": noh, "contact": contact, "sod": sod, "kh": kh, "mcnally": mcnally,
+           "square": square}
+
+
+def select(cases, labels=None):
+    """The (scheme, keywords) of ``cases`` whose label is one of ``labels`` (all
+    without labels); an unknown label is an error that lists the known ones."""
+    if not labels:
+        return cases
+    known = {_label(*c): c for c in cases}
+    missing = [label for label in labels if label not in known]
+    if missing:
+        raise SystemExit(f"unknown option(s) {missing}; the set has {sorted(known)}")
+    return tuple(known[label] for label in labels)
 
 
 def markdown(head, rows):
@@ -141,10 +217,13 @@ def main(argv=None):
                         help="the list of options compared (default accuracy)")
     parser.add_argument("--out", default="out/options")
     parser.add_argument("--n", type=int, default=None, help="resolution (default: %s)" % DEFAULT_N)
+    parser.add_argument("--only", nargs="+", metavar="LABEL",
+                        help="run only these options of the set (labels as in the table, e.g. 'disph switch mm97')")
     args = parser.parse_args(argv)
     n = args.n or DEFAULT_N[args.option_set][args.study]
     out = os.path.join(args.out, f"{args.option_set}_{args.study}_n{n}")
-    head, rows = STUDIES[args.study](n, out, args.option_set)
+    cases = select(OPTIONS[args.option_set][args.study], args.only)
+    head, rows = STUDIES[args.study](n, out, args.option_set, cases)
     text = markdown(head, rows)
     print(text)
     with open(os.path.join(out, "table.json"), "w") as fh:
