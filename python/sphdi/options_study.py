@@ -44,7 +44,8 @@ OPTIONS = {
                  "square": SWITCHES + QUIET,
                  "mcnally": (("disph", "switch balsara"), ("disph", "switch mm97"), ("disph", "switch cd10"),
                              ("disph", "switch cd10 conduction 1 price"), ("ssph", "switch cd10"),
-                             ("disph", "switch mm97 alpha_min 0 balsara yes"))},
+                             ("disph", "switch mm97 alpha_min 0 balsara yes"), ("disph", "switch cd10 start 0"),
+                             ("disph", "switch mm97 alpha_min 0 start 0 balsara yes"))},
 }
 DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},
              "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64}}

@@ -741,22 +741,30 @@ void FixDISPHH::clear_non_gas(int nlocal)
    end-of-step div v, curl v and signal velocity: a particle without alpha gets its
    initial value; a setup or a minimisation only keeps the div v the next step's
    d(div v)/dt starts from (a run that continues the saved state recomputes the
-   div v of its last step, so it continues the switch unchanged) */
+   div v of its last step, so it continues the switch unchanged). In a comoving
+   run the switch sees the physical flow (SPHDI::ComovingFactors: the Hubble flow
+   in div v, physical h and c; the signal velocity is physical already) and the
+   step dt is cosmic time, so alpha_i evolves as in a static box of the same
+   physical gas; divv_prev keeps the physical div v. */
 void FixDISPHH::advance_alpha(int nlocal, bool in_setup)
 {
-  const SPHDI::Viscosity &visc = pair->viscosity();
-  const GasTest gas            = gas_test();
-  const double dt              = update->dt;
+  const SPHDI::Viscosity &visc     = pair->viscosity();
+  const SPHDI::ComovingFactors &cf = pair->comoving();
+  const int dimension              = domain->dimension;
+  const GasTest gas                = gas_test();
+  const double dt                  = update->dt;
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
+    const double div = cf.physical_divergence(divv[i], dimension);
     if (alpha[i] == ALPHA_UNSET)    // new: no div v of a step before (cd10) yet
       alpha[i] = visc.initial_alpha();
     else if (!in_setup) {
-      const double ddivv_dt = (divv[i] - divv_prev[i]) / dt;
-      alpha[i]              = visc.advance(alpha[i], divv[i], curlv[i], ddivv_dt, sound_speed[i],
-                                           signal_velocity[i], h[i], dt);
+      const double ddivv_dt = (div - divv_prev[i]) / dt;
+      alpha[i]              = visc.advance(alpha[i], div, cf.physical_curl(curlv[i]), ddivv_dt,
+                                           cf.physical_sound_speed(sound_speed[i]), signal_velocity[i],
+                                           cf.physical_length(h[i]), dt);
     }
-    divv_prev[i] = divv[i];
+    divv_prev[i] = div;
   }
 }
 

@@ -188,6 +188,7 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
   const double rate_scale                 = units_.esph_rate_for_fix_sph(1.0);
   const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
   const SPHDI::ComovingFactors cf         = comoving();
+  const double cond_scale                 = conduction_.comoving_signal_scale(cf);
   bigint interacting                      = 0;
 
   for (int i = 0; i < nlocal; i++) {
@@ -257,8 +258,11 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
         dej_pair += heat;
       }
       if (conduct) {
-        const double vsig_u =
-            conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j], dvdr * rinv, units_);
+        // comoving: the physical signal speed (of the comoving P and rho, and the
+        // physical approach speed); the rest of the rate is the fix's 1/a kick
+        double vsig_u = conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j],
+                                                 dvdr_visc * rinv, units_);
+        if constexpr (COSMO) vsig_u *= cond_scale;
         const double rate = conduction_.pair_rate(mi, mass_of(j), cond_u[i], cond_u[j], rhow[i],
                                                   rhow[j], vsig_u, -0.5 * (gi + gj));
         dei_pair += rate;
@@ -481,9 +485,9 @@ void PairDISPH::settings(int narg, char **arg)
   }
 }
 
-/* switch balsara | none | mm97 [alpha_min A] [alpha_max A] [decay C] [balsara yes|no]
-   | cd10 [alpha_min A] [alpha_max A] [decay L], from arg[iarg]; returns the index
-   after the last word read */
+/* switch balsara | none | mm97 [alpha_min A] [alpha_max A] [decay C] [start A] [balsara
+   yes|no] | cd10 [alpha_min A] [alpha_max A] [decay L] [start A], from arg[iarg]; returns
+   the index after the last word read */
 int PairDISPH::parse_switch(int narg, char **arg, int iarg)
 {
   using SPHDI::AlphaEvolution;
@@ -502,7 +506,8 @@ int PairDISPH::parse_switch(int narg, char **arg, int iarg)
   if (viscosity_.evolution == AlphaEvolution::NONE) return iarg;
   while (iarg < narg) {
     const std::string kw = arg[iarg];
-    if (kw != "alpha_min" && kw != "alpha_max" && kw != "decay" && kw != "balsara") break;
+    if (kw != "alpha_min" && kw != "alpha_max" && kw != "decay" && kw != "start" && kw != "balsara")
+      break;
     if (iarg + 1 >= narg)
       error->all(FLERR, "Pair style disph: switch {} keyword '{}' needs a value", s, kw);
     const char *val = arg[iarg + 1];
@@ -520,6 +525,10 @@ int PairDISPH::parse_switch(int narg, char **arg, int iarg)
         if (!(value > 0.0))
           error->all(FLERR, "Pair style disph: switch {} alpha_max must be > 0, got {}", s, val);
         viscosity_.alpha_max = value;
+      } else if (kw == "start") {
+        if (!(value >= 0.0))
+          error->all(FLERR, "Pair style disph: switch {} start must be >= 0, got {}", s, val);
+        viscosity_.alpha_start = value;
       } else {
         if (!(value > 0.0))
           error->all(FLERR, "Pair style disph: switch {} decay must be > 0, got {}", s, val);
@@ -531,6 +540,11 @@ int PairDISPH::parse_switch(int narg, char **arg, int iarg)
   if (viscosity_.alpha_min > viscosity_.alpha_max)
     error->all(FLERR, "Pair style disph: switch {} alpha_min {} is larger than alpha_max {}", s,
                viscosity_.alpha_min, viscosity_.alpha_max);
+  if (viscosity_.alpha_start >= 0.0 && (viscosity_.alpha_start < viscosity_.alpha_min ||
+                                        viscosity_.alpha_start > viscosity_.alpha_max))
+    error->all(FLERR,
+               "Pair style disph: switch {} start {} is outside [alpha_min, alpha_max] = [{}, {}]",
+               s, viscosity_.alpha_start, viscosity_.alpha_min, viscosity_.alpha_max);
   return iarg;
 }
 
@@ -599,12 +613,7 @@ void PairDISPH::init_style()
                "Pair style disph requires exactly one fix disph/h (it provides the smoothing "
                "lengths), found {}",
                fixes.size());
-  fix_h = dynamic_cast<FixDISPHH *>(fixes[0]);
-  if (viscosity_.time_dependent() && !modify->get_fix_by_style("^disph/cosmo$").empty())
-    error->all(FLERR,
-               "Pair style disph: switch {} is not available with fix disph/cosmo (its "
-               "div v would miss the Hubble flow)",
-               viscosity_.evolution == SPHDI::AlphaEvolution::MM97 ? "mm97" : "cd10");
+  fix_h  = dynamic_cast<FixDISPHH *>(fixes[0]);
   units_ = SPHDI::Units{force->mvv2e, force->ftm2v};
   if (!units_.consistent())
     error->all(FLERR,
@@ -618,12 +627,6 @@ void PairDISPH::init_style()
     int dim   = -1;
     comoving_ = static_cast<const SPHDI::ComovingFactors *>(fix->extract("comoving_factors", dim));
   }
-  // the a-factors of the conduction term (comoving u, P and rho, peculiar velocities)
-  // are not derived: refuse rather than run it with the wrong factors
-  if (comoving_ && conduction_.active())
-    error->all(FLERR,
-               "Pair style disph: keyword conduction is not available in a comoving run (fix "
-               "disph/cosmo); use conduction 0, or run without fix disph/cosmo");
   if (exponent_contrast > 0.0 && !exponent_resolved) resolve_exponent();
   kernel_ = std::make_unique<Kernel>(kernel_type, domain->dimension, gradient_tc92 != 0);
   // the neighbor pairs come from fix disph/h (supports vary per particle); the
@@ -731,11 +734,14 @@ double PairDISPH::init_one(int i, int j)
 
 void PairDISPH::write_restart_settings(FILE *fp)
 {
-  // flags[3]: the Balsara factor (bit 0) and the alpha evolution (bits 1-): files of
-  // earlier versions hold 0 or 1 there and no switch parameters
+  // flags[3]: the Balsara factor (bit 0), the alpha evolution (bits 1-2) and a start
+  // value of alpha_i (bit 3): files of earlier versions hold 0 or 1 there and no
+  // switch parameters, or no start value
   const int evolution = static_cast<int>(viscosity_.evolution);
+  const int start     = evolution != 0 && viscosity_.alpha_start >= 0.0 ? 1 : 0;
   int flags[5]        = {static_cast<int>(scheme_.formulation), static_cast<int>(kernel_type),
-                         gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1), energy_fixed};
+                         gradient_tc92, (viscosity_.balsara ? 1 : 0) | (evolution << 1) | (start << 3),
+                         energy_fixed};
   fwrite(flags, sizeof(int), 5, fp);
   fwrite(&viscosity_.alpha, sizeof(double), 1, fp);
   fwrite(&viscosity_.beta, sizeof(double), 1, fp);
@@ -744,14 +750,15 @@ void PairDISPH::write_restart_settings(FILE *fp)
   fwrite(&conduction_.alpha, sizeof(double), 1, fp);
   fwrite(&signal, sizeof(int), 1, fp);
   if (evolution == 0) return;
-  const double params[3] = {viscosity_.alpha_min, viscosity_.alpha_max, viscosity_.decay};
-  fwrite(params, sizeof(double), 3, fp);
+  const double params[4] = {viscosity_.alpha_min, viscosity_.alpha_max, viscosity_.decay,
+                            viscosity_.alpha_start};
+  fwrite(params, sizeof(double), 3 + start, fp);
 }
 
 void PairDISPH::read_restart_settings(FILE *fp)
 {
   int flags[5], signal = 0;
-  double params[3] = {0.0, 0.0, 0.0};
+  double params[4] = {0.0, 0.0, 0.0, -1.0};
   if (comm->me == 0) {
     utils::sfread(FLERR, flags, sizeof(int), 5, fp, nullptr, error);
     utils::sfread(FLERR, &viscosity_.alpha, sizeof(double), 1, fp, nullptr, error);
@@ -759,7 +766,8 @@ void PairDISPH::read_restart_settings(FILE *fp)
     utils::sfread(FLERR, &scheme_.exponent, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &conduction_.alpha, sizeof(double), 1, fp, nullptr, error);
     utils::sfread(FLERR, &signal, sizeof(int), 1, fp, nullptr, error);
-    if (flags[3] >> 1) utils::sfread(FLERR, params, sizeof(double), 3, fp, nullptr, error);
+    if ((flags[3] >> 1) & 3)
+      utils::sfread(FLERR, params, sizeof(double), 3 + ((flags[3] >> 3) & 1), fp, nullptr, error);
   }
   MPI_Bcast(flags, 5, MPI_INT, 0, world);
   MPI_Bcast(&viscosity_.alpha, 1, MPI_DOUBLE, 0, world);
@@ -768,16 +776,17 @@ void PairDISPH::read_restart_settings(FILE *fp)
   MPI_Bcast(&conduction_.alpha, 1, MPI_DOUBLE, 0, world);
   MPI_Bcast(&signal, 1, MPI_INT, 0, world);
   conduction_.signal = static_cast<SPHDI::ConductionSignal>(signal);
-  MPI_Bcast(params, 3, MPI_DOUBLE, 0, world);
-  scheme_.formulation  = static_cast<Formulation>(flags[0]);
-  kernel_type          = static_cast<KernelType>(flags[1]);
-  gradient_tc92        = flags[2];
-  viscosity_.balsara   = (flags[3] & 1) != 0;
-  viscosity_.evolution = static_cast<SPHDI::AlphaEvolution>(flags[3] >> 1);
-  viscosity_.alpha_min = params[0];
-  viscosity_.alpha_max = params[1];
-  viscosity_.decay     = params[2];
-  energy_fixed         = flags[4];
+  MPI_Bcast(params, 4, MPI_DOUBLE, 0, world);
+  scheme_.formulation    = static_cast<Formulation>(flags[0]);
+  kernel_type            = static_cast<KernelType>(flags[1]);
+  gradient_tc92          = flags[2];
+  viscosity_.balsara     = (flags[3] & 1) != 0;
+  viscosity_.evolution   = static_cast<SPHDI::AlphaEvolution>((flags[3] >> 1) & 3);
+  viscosity_.alpha_min   = params[0];
+  viscosity_.alpha_max   = params[1];
+  viscosity_.decay       = params[2];
+  viscosity_.alpha_start = params[3];
+  energy_fixed           = flags[4];
 }
 
 void PairDISPH::write_restart(FILE *fp)

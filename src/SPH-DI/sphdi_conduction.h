@@ -23,10 +23,25 @@
                2008): for flows in hydrostatic equilibrium under gravity, where
                the pressure gradient is physical and must not drive conduction.
    Both are at most of the order of the viscosity's signal velocity, so the CFL
-   step of fix disph/dt also bounds the diffusion step. */
+   step of fix disph/dt also bounds the diffusion step.
+
+   Comoving run (fix disph/cosmo, sphdi_cosmology.h): with comoving x, h, the
+   comoving u_c = a^(3(gamma-1)) u, rho_c = a^3 rho and grad_c W = a^(D+1) grad W
+   (D = 3), the physical rate d u/dt = -sum m_j alpha_u v_sig^u (u_i - u_j) |gradbar W|
+   / rhobar becomes
+     d u_c,i/dt = (1/a) [-sum_j m_j alpha_u v_sig^u (u_c,i - u_c,j) |gradbar_c W_ij| / rhobar_c,ij]
+   with the physical v_sig^u: the bracket is pair_rate of the comoving quantities,
+   and its 1/a is the gravity kick factor int dt/a the fix applies to every energy
+   rate, so no further factor enters. The price speed of the comoving P_c = a^(3
+   gamma) P and rho_c is the physical one over a^(-3(gamma-1)/2), the sound-speed
+   factor (comoving_signal_scale); the velocity speed takes the physical approach
+   speed, Hubble flow included. The pair's rates still cancel exactly, so the
+   conduction moves comoving thermal energy sum m u_c (and so physical sum m u)
+   between particles only. */
 #ifndef SPHDI_CONDUCTION_H
 #define SPHDI_CONDUCTION_H
 
+#include "sphdi_cosmology.h"
 #include "sphdi_units.h"
 
 #include <cmath>
@@ -59,6 +74,13 @@ struct Conduction {
                    double vsig, double gradbar_abs) const
   {
     return -2.0 * alpha * m_i * m_j * vsig * (u_i - u_j) * gradbar_abs / (rho_i + rho_j);
+  }
+
+  // the factor of signal_speed in a comoving run: the price speed of comoving P and
+  // rho times it is physical; the velocity speed is given the physical w_ij
+  double comoving_signal_scale(const ComovingFactors &cf) const
+  {
+    return signal == ConductionSignal::PRICE ? cf.sound_scale : 1.0;
   }
 
   static ConductionSignal parse(const std::string &name)

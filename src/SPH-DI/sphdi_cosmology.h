@@ -56,7 +56,17 @@ class Cosmology {
    Positions and smoothing lengths are comoving, velocities (atom->v, vest) are
    peculiar, esph = m u_c with the comoving specific energy u_c = a^(3(gamma-1)) u.
    The fix kicks the summed force f (hydro + gravity) and desph with the gravity
-   factor int dt/a; each hydro term is scaled to its own factor by the ratios here. */
+   factor int dt/a; each hydro term is scaled to its own factor by the ratios here.
+   The time of the run (update->dt) is the cosmic time, a physical time.
+
+   The physical flow of a comoving particle, for the time-dependent viscosity
+   switches (their alpha_i evolves in physical time from physical quantities):
+     div v = div_c v_pec / a + D H      (the Hubble flow H a x has div_c = D H a)
+     |curl v| = |curl_c v_pec| / a      (the Hubble flow has none)
+     h = a h_c,  c = a^(-3(gamma-1)/2) c_c,
+   with div_c, curl_c the SPH estimates in comoving x of the peculiar velocity and D
+   the dimension. Outside a comoving run (a = 1, H = 0) each is the identity, to the
+   bit. */
 struct ComovingFactors {
   bool active           = false;
   double length_scale   = 1.0;    // a: physical length per comoving length
@@ -65,6 +75,14 @@ struct ComovingFactors {
   double pressure_force = 1.0;    // int a^(-3(gamma-1)) dt / int dt/a
   double viscous_force  = 1.0;    // int dt / int dt/a
   double viscous_heat   = 1.0;    // int a^(3(gamma-1)-1) dt / int dt/a
+
+  double physical_divergence(double div_c, int dimension) const
+  {
+    return (div_c + dimension * hubble_flow) / length_scale;
+  }
+  double physical_curl(double curl_c) const { return curl_c / length_scale; }
+  double physical_length(double l_c) const { return length_scale * l_c; }
+  double physical_sound_speed(double c_c) const { return sound_scale * c_c; }
 };
 
 }    // namespace SPHDI

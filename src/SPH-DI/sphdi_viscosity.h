@@ -107,6 +107,8 @@ struct Viscosity {
   // constant (C of mm97, l of cd10)
   AlphaEvolution evolution = AlphaEvolution::NONE;
   double alpha_min = 0.0, alpha_max = 0.0, decay = 0.0;
+  // the alpha_i of a new particle (< 0: alpha_max, the default)
+  double alpha_start = -1.0;
 
   bool active() const { return alpha > 0.0; }
   // the Balsara factor enters alpha_ij (switch balsara, or mm97 balsara yes)
@@ -116,7 +118,8 @@ struct Viscosity {
   // the literature defaults of a time-dependent switch
   void set_evolution(AlphaEvolution e)
   {
-    evolution = e;
+    evolution   = e;
+    alpha_start = -1.0;
     if (e == AlphaEvolution::MM97) {    // Morris & Monaghan 1997; Rosswog et al. 2000
       alpha_min = 0.1;
       alpha_max = 1.0;
@@ -128,9 +131,10 @@ struct Viscosity {
     }
   }
 
-  // the alpha_i a particle starts from: the largest, so that a start from a
-  // discontinuity is viscous until the switch has seen the flow
-  double initial_alpha() const { return alpha_max; }
+  // the alpha_i a particle starts from: by default the largest, so that a start
+  // from a discontinuity is viscous until the switch has seen the flow; a flow
+  // without shocks at the start (a shear layer) may start lower
+  double initial_alpha() const { return alpha_start >= 0.0 ? alpha_start : alpha_max; }
 
   // one step dt of alpha_i (time_dependent() only); ddivv_dt and vsig enter cd10
   double advance(double alpha_i, double divv, double curlv, double ddivv_dt, double c, double vsig,

@@ -113,6 +113,36 @@ TEST(Conduction, SameRateInEveryUnitStyle)
   }
 }
 
+/* a comoving run: with u_c = a^eps u, rho_c = a^3 rho, P_c = a^(3 gamma) P and the
+   comoving gradient a^4 |grad W|, price's speed times comoving_signal_scale is the
+   physical one and pair_rate of the comoving quantities is a^(1+eps) times the
+   physical rate (its 1/a is the kick int dt/a of fix disph/cosmo, a^eps makes u_c) */
+TEST(Conduction, ComovingRateIsThePhysicalOne)
+{
+  const Units units{1.0, 1.0};
+  const double a = 0.3, gamma = 5.0 / 3.0, eps = 3.0 * (gamma - 1.0);
+  SPHDI::ComovingFactors cf;
+  cf.active       = true;
+  cf.length_scale = a;
+  cf.sound_scale  = std::pow(a, -0.5 * eps);
+  const double mi = 0.7, mj = 1.1, ui = 3.0, uj = 1.5, rhoi = 2.0, rhoj = 1.2, grad = 4.0;
+  const double pi = (gamma - 1.0) * rhoi * ui, pj = (gamma - 1.0) * rhoj * uj;
+  const double a3 = a * a * a, aeps = std::pow(a, eps);
+  for (ConductionSignal signal : {ConductionSignal::PRICE, ConductionSignal::VELOCITY}) {
+    const Conduction c = make(0.8, signal);
+    const double w     = -0.4;    // the physical approach speed
+    const double v     = c.signal_speed(pi, pj, rhoi, rhoj, w, units);
+    const double vc    = c.comoving_signal_scale(cf) * c.signal_speed(std::pow(a, 3.0 * gamma) * pi,
+                                                                      std::pow(a, 3.0 * gamma) * pj,
+                                                                      a3 * rhoi, a3 * rhoj, w, units);
+    EXPECT_NEAR(vc, v, 1e-14 * v);
+    const double physical = c.pair_rate(mi, mj, ui, uj, rhoi, rhoj, v, grad);
+    const double comoving =
+        c.pair_rate(mi, mj, aeps * ui, aeps * uj, a3 * rhoi, a3 * rhoj, vc, a3 * a * grad);
+    EXPECT_NEAR(comoving, a * aeps * physical, 1e-14 * std::fabs(a * aeps * physical));
+  }
+}
+
 TEST(Conduction, ParseAndName)
 {
   EXPECT_EQ(Conduction::parse("price"), ConductionSignal::PRICE);

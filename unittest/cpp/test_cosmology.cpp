@@ -102,6 +102,35 @@ TEST(Cosmology, ScaleFactorInvertsTime)
     for (double a : SCALE_FACTORS) expect_rel(c.scale_factor(c.time(a)), a, REL, "a(t(a))", a);
 }
 
+// the physical flow a time-dependent viscosity switch sees in a comoving run
+TEST(ComovingFactors, PhysicalFlow)
+{
+  const SPHDI::ComovingFactors none;    // outside a comoving run: the identity, to the bit
+  EXPECT_EQ(none.physical_divergence(-0.37, 3), -0.37);
+  EXPECT_EQ(none.physical_curl(0.21), 0.21);
+  EXPECT_EQ(none.physical_length(0.05), 0.05);
+  EXPECT_EQ(none.physical_sound_speed(1.3), 1.3);
+
+  const double a = 0.25, H = 7.0, gamma = 5.0 / 3.0;
+  SPHDI::ComovingFactors cf;
+  cf.active       = true;
+  cf.length_scale = a;
+  cf.hubble_flow  = H * a;
+  cf.sound_scale  = std::pow(a, -1.5 * (gamma - 1.0));
+  // the Hubble flow alone (no peculiar velocity) expands at 3H; peculiar velocities
+  // v = -H a x (comoving div_c = -3 H a) cancel it: gas at rest in physical space
+  EXPECT_DOUBLE_EQ(cf.physical_divergence(0.0, 3), 3.0 * H);
+  EXPECT_NEAR(cf.physical_divergence(-3.0 * H * a, 3), 0.0, 1e-14 * H);
+  // a peculiar compression div_c per comoving length is div_c / a per physical length
+  EXPECT_DOUBLE_EQ(cf.physical_divergence(-2.0, 3), -2.0 / a + 3.0 * H);
+  EXPECT_DOUBLE_EQ(cf.physical_curl(2.0), 2.0 / a);
+  EXPECT_DOUBLE_EQ(cf.physical_length(0.1), 0.1 * a);
+  // u = a^(-3(gamma-1)) u_c: c = sqrt(gamma (gamma-1) u) is a^(-3(gamma-1)/2) c_c
+  const double u_c = 2.0, c_c = std::sqrt(gamma * (gamma - 1.0) * u_c);
+  const double c = std::sqrt(gamma * (gamma - 1.0) * u_c * std::pow(a, -3.0 * (gamma - 1.0)));
+  EXPECT_NEAR(cf.physical_sound_speed(c_c), c, 1e-14 * c);
+}
+
 TEST(Cosmology, RefusesUniversesThatDoNotExpand)
 {
   EXPECT_THROW(Cosmology(0.0, 1.0, 0.0), std::invalid_argument);

@@ -281,10 +281,6 @@ GRAVITY = ("pair_style hybrid/overlay disph grav/long 43.00917 0.1 1.0\npair_coe
     (dict(fixes=COSMO_OK + "\nfix i all sph"), r"sets the time step itself: remove fix sph"),
     (dict(fixes=COSMO_OK + "\nfix dt all disph/dt 0.3"), r"remove fix disph/dt"),
     (dict(units="real"), r"needs units lj, .*got units real"),
-    (dict(pair="pair_style disph conduction 1 price\npair_coeff * * 1.6666667"),
-     r"keyword conduction is not available in a comoving run"),
-    (dict(pair="pair_style disph switch mm97\npair_coeff * * 1.6666667"),
-     r"switch mm97 is not available with fix disph/cosmo"),
     (dict(style="hybrid sph charge", pair=GRAVITY),
      r"mean comoving density 1 is not omega_m 1 times the critical density .* = 27\.7536"),
 ])

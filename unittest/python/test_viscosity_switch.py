@@ -14,7 +14,7 @@ from sphdi import scenes
 
 GAMMA = 5 / 3
 SWITCHES = {"mm97": "viscosity 1 3 switch mm97", "mm97 balsara": "viscosity 1 3 switch mm97 balsara yes",
-            "cd10": "viscosity 1 3 switch cd10"}
+            "cd10": "viscosity 1 3 switch cd10", "cd10 start": "viscosity 1 3 switch cd10 start 0.5"}
 
 
 def random_gas(dim, seed=3):
@@ -162,22 +162,27 @@ def test_alpha_decays_in_a_glass_at_rest(switch):
     assert np.sqrt((v**2).sum(1)).max() < 0.05 * st["c"].min()
 
 
+@pytest.mark.parametrize("start", [None, 0.5])
 @pytest.mark.parametrize("switch", ["mm97", "cd10"])
-def test_alpha_decays_at_a_static_contact(switch):
+def test_alpha_decays_at_a_static_contact(switch, start):
     """A 4:1 contact in pressure equilibrium (equal spacing, masses 4:1, on a
     lattice) at rest with DISPH: no pressure blip, no motion, and alpha_i decays
-    exactly as at rest, alpha - alpha_min = (alpha_max - alpha_min) exp(-t/tau_i)."""
+    exactly as at rest, alpha - alpha_min = (alpha_0 - alpha_min) exp(-t/tau_i),
+    from alpha_0 = alpha_max or the sub-keyword start."""
     n = 16
     x = S.perturbed_lattice(n, 2)
     heavy = x[:, 0] < 0.5
     types = np.where(heavy, 1, 2)
     mass = np.where(heavy, 4.0, 1.0) / n**2
     esph = mass * np.where(heavy, 1.0, 4.0)    # P = (gamma-1) rho u equal on both sides
-    lmp = S.build(x, np.zeros_like(x), mass, esph, 2, (1, 1, 1), types=types,
-                  pair=f"disph disph {SWITCHES[switch]}")
+    words = SWITCHES[switch] + (f" start {start}" if start is not None else "")
+    lmp = S.build(x, np.zeros_like(x), mass, esph, 2, (1, 1, 1), types=types, pair=f"disph disph {words}")
     lmp.command("dump probe all custom 1 /dev/null c_state[1]")
     lmp.command("run 0 post no")
     st = S.state(lmp)
+    amin, amax = (0.1, 1.0) if switch == "mm97" else (0.0, 2.0)
+    alpha0 = amax if start is None else start
+    assert np.all(st["alpha"] == alpha0)
     assert np.abs(st["pressure"] / st["pressure"].mean() - 1).max() < 1e-12    # no blip
     dt = 0.2 * (st["h"] / st["c"]).min()
     steps = int(np.ceil(3 / decay_constant(switch, st["c"], st["h"]).min() / dt))    # 3 tau
@@ -187,8 +192,7 @@ def test_alpha_decays_at_a_static_contact(switch):
     after = S.state(lmp)
     lmp.close()
     assert np.abs(after["v"]).max() < 1e-10 * st["c"].min()
-    amin, amax = (0.1, 1.0) if switch == "mm97" else (0.0, 2.0)
-    expect = amin + (amax - amin) * np.exp(-steps * dt * decay_constant(switch, st["c"], st["h"],
+    expect = amin + (alpha0 - amin) * np.exp(-steps * dt * decay_constant(switch, st["c"], st["h"],
                                                                        st["signal_velocity"]))
     assert np.allclose(alpha, expect, rtol=1e-10)
     assert alpha.max() < amin + 0.1 * (amax - amin)    # 3 tau: near alpha_min
@@ -268,7 +272,7 @@ def data_dir(tmp_path_factory):
 
 
 @pytest.mark.parametrize("nprocs", [1, 2])
-@pytest.mark.parametrize("switch", ["mm97", "cd10", "mm97 balsara"])
+@pytest.mark.parametrize("switch", ["mm97", "cd10", "mm97 balsara", "cd10 start"])
 def test_restart_continues_alpha(data_dir, tmp_path, switch, nprocs):
     """2N steps in one run against N steps, write_restart, read_restart and N steps:
     alpha_i and the trajectory agree to round-off (1 and 2 ranks: test_parallel.py)."""
@@ -281,7 +285,7 @@ def test_restart_continues_alpha(data_dir, tmp_path, switch, nprocs):
     lmp_mpi(nprocs, script("read_restart half.restart", 10, switch), str(tmp_path / "restarted"))
     a = read_last_dump(f"{tmp_path}/continuous/final.dump")
     b = read_last_dump(f"{tmp_path}/restarted/final.dump")
-    amin, amax = (0.0, 2.0) if switch == "cd10" else (0.1, 1.0)
+    amin, amax = (0.0, 2.0) if switch.startswith("cd10") else (0.1, 1.0)
     assert a["c_st"].min() >= amin and a["c_st"].max() <= amax and a["c_st"].std() > 1e-3
     for c in ("x", "y", "z", "vx", "vy", "vz", "c_st"):
         assert np.abs(a[c] - b[c]).max() <= 1e-13 * np.abs(a[c]).max(), c
