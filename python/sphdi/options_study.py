@@ -20,8 +20,9 @@ import json
 import os
 
 SWITCHES = tuple(("disph", f"switch {s}") for s in ("none", "balsara", "mm97", "cd10"))
-# the time-dependent switches with conduction
-QUIET = (("disph", "switch mm97 conduction 1 price"), ("disph", "switch cd10 conduction 1 price"))
+# the time-dependent switches with conduction, and cd10 from alpha_i = 0
+QUIET = (("disph", "switch mm97 conduction 1 price"), ("disph", "switch cd10 conduction 1 price"),
+         ("disph", "switch cd10 start 0"))
 # (formulation, pair disph keywords) of each study, per option set
 OPTIONS = {
     "accuracy": {
@@ -45,6 +46,7 @@ OPTIONS = {
                  "mcnally": (("disph", "switch balsara"), ("disph", "switch mm97"), ("disph", "switch cd10"),
                              ("disph", "switch cd10 conduction 1 price"), ("ssph", "switch cd10"),
                              ("disph", "switch mm97 alpha_min 0 balsara yes"), ("disph", "switch cd10 start 0"),
+                             ("disph", "switch cd10 start 0 conduction 1 price"), ("ssph", "switch cd10 start 0"),
                              ("disph", "switch mm97 alpha_min 0 start 0 balsara yes"))},
 }
 DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},

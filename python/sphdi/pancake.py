@@ -262,7 +262,9 @@ def main(argv=None):
     parser.add_argument("--cross-section", type=int, default=4, help="lattice rows across the wave (each way)")
     parser.add_argument("--formulation", nargs="+", default=list(FORMULATIONS), choices=FORMULATIONS)
     parser.add_argument("--viscosity", type=float, nargs=2, default=(1.0, 2.0), metavar=("ALPHA", "BETA"))
-    parser.add_argument("--switch", default="none", choices=("none", "balsara"))
+    parser.add_argument("--switch", default="none",
+                        help="viscosity switch of pair disph: the words after its keyword switch "
+                             "(none, balsara, mm97 or cd10 with sub-keywords, e.g. 'cd10 start 0')")
     parser.add_argument("--exponent", type=float, default=1.0, help="DISPH exponent k (formulation disph only)")
     parser.add_argument("--neighbors", type=int, default=Options.neighbors, help="fix disph/h neighbor number")
     parser.add_argument("--dark-matter", action="store_true",
