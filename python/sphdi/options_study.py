@@ -18,8 +18,11 @@ particles, ~7 min per option).
 import argparse
 import json
 import os
+import sys
 
 SWITCHES = tuple(("disph", f"switch {s}") for s in ("none", "balsara", "mm97", "cd10"))
+# the Wendland C4 kernel with 100 neighbors instead of validate's wendland2/60 (McNally)
+W4 = {"kernel": "wendland4", "nngb": 100}
 # the time-dependent switches with conduction, and cd10 from alpha_i = 0
 QUIET = (("disph", "switch mm97 conduction 1 price"), ("disph", "switch cd10 conduction 1 price"),
          ("disph", "switch cd10 start 0"))
@@ -47,7 +50,8 @@ OPTIONS = {
                              ("disph", "switch cd10 conduction 1 price"), ("ssph", "switch cd10"),
                              ("disph", "switch mm97 alpha_min 0 balsara yes"), ("disph", "switch cd10 start 0"),
                              ("disph", "switch cd10 start 0 conduction 1 price"), ("ssph", "switch cd10 start 0"),
-                             ("disph", "switch mm97 alpha_min 0 start 0 balsara yes"))},
+                             ("disph", "switch mm97 alpha_min 0 start 0 balsara yes"),
+                             ("disph", "switch cd10 start 0", W4), ("ssph", "switch cd10 start 0", W4))},
 }
 DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},
              "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64}}
@@ -55,8 +59,11 @@ DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcna
 CONTACTS = {"accuracy": (((10, 1), (100, 2)), 1.0), "switches": (((10, 1),), 0.5)}
 
 
-def _label(scheme, extra):
-    return f"{scheme} {extra}".strip()
+def _label(scheme, extra, overrides=None):
+    """The table's name of a case; ``overrides`` of run.Options (kernel, nngb) shown
+    as kernel/nngb."""
+    kernel = f" {overrides['kernel']}/{overrides['nngb']}" if overrides else ""
+    return f"{scheme}{kernel} {extra}".strip()
 
 
 def _g(value):
@@ -66,16 +73,22 @@ def _g(value):
 def sedov(n, out, option_set, cases):
     """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
     from . import extremes
-    rows = []
-    for scheme, extra in cases:
-        rec = extremes.sedov_case(3, n, scheme, extra, out)
-        num = rec["numbers"]
-        rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
-                     _g(num.get("R_sim/R-1")), _g(num.get("L1(rho)")), _g(num.get("max internal rho/rho2")),
-                     _g(num.get("dE/E")), str(rec["steps"]), f"{rec['wall']:.0f}",
-                     rec["why"][:90] if rec["outcome"] == "failed" else ""])
+    rows = _extremes_rows(cases, lambda scheme, extra: extremes.sedov_case(3, n, scheme, extra, out),
+                          ("R_sim/R-1", "L1(rho)", "max internal rho/rho2", "dE/E"))
     head = ["option", "survives", "R/R_exact - 1", "L1(rho)", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
     return head, rows
+
+
+def _extremes_rows(cases, run, keys):
+    """One row per (scheme, keywords) of ``cases``: ``run(scheme, keywords)`` gives the
+    record of :mod:`sphdi.extremes`; the row has its numbers ``keys``."""
+    rows = []
+    for scheme, extra in cases:
+        rec = run(scheme, extra)
+        failed = rec["outcome"] == "failed"
+        rows.append([_label(scheme, extra), "no" if failed else "yes"] + [_g(rec["numbers"].get(k)) for k in keys]
+                    + [str(rec["steps"]), f"{rec['wall']:.0f}", rec["why"][:90] if failed else ""])
+    return rows
 
 
 def contact(n, out, option_set, cases):
@@ -96,13 +109,16 @@ def contact(n, out, option_set, cases):
 
 
 def _validation_rows(cases, out, run, row):
-    """One row per (scheme, keywords) of ``cases``: ``run(scheme, {"extra_pair":
-    keywords}, out_dir)`` gives the record of :mod:`sphdi.validate`, ``row(record)`` its cells."""
+    """One row per (scheme, keywords[, run.Options fields]) of ``cases``: ``run(scheme,
+    {"extra_pair": keywords, ...}, out_dir)`` gives the record of :mod:`sphdi.validate`,
+    ``row(record)`` its cells."""
     rows = []
-    for scheme, extra in cases:
-        label = _label(scheme, extra)
-        rec = run(scheme, {"extra_pair": extra}, os.path.join(out, label.replace(" ", "_")))
+    for scheme, extra, *overrides in cases:
+        label = _label(scheme, extra, *overrides)
+        options = dict(extra_pair=extra, **(overrides[0] if overrides else {}))
+        rec = run(scheme, options, os.path.join(out, label.replace(" ", "_").replace("/", "_")))
         rows.append([label] + row(rec))
+        print("| " + " | ".join(rows[-1]) + " |", file=sys.stderr, flush=True)    # progress
     return rows
 
 
@@ -162,14 +178,8 @@ def mcnally(n, out, option_set, cases):
 def noh(n, out, option_set, cases):
     """The 2-D Noh implosion (cold gas falling in at v0 = 1) at n, to t = 0.6."""
     from . import extremes
-    rows = []
-    for scheme, extra in cases:
-        rec = extremes.noh_case(2, n, scheme, extra, out)
-        num = rec["numbers"]
-        rows.append([_label(scheme, extra), "no" if rec["outcome"] == "failed" else "yes",
-                     _g(num.get("post-shock rho/rho_post-1")), _g(num.get("centre u err (wall heating)")),
-                     _g(num.get("pre-shock rho err")), _g(num.get("dE/E")), str(rec["steps"]), f"{rec['wall']:.0f}",
-                     rec["why"][:90] if rec["outcome"] == "failed" else ""])
+    rows = _extremes_rows(cases, lambda scheme, extra: extremes.noh_case(2, n, scheme, extra, out),
+                          ("post-shock rho/rho_post-1", "centre u err (wall heating)", "pre-shock rho err", "dE/E"))
     head = ["option", "survives", "post-shock rho/rho_post - 1", "centre u err", "pre-shock rho err", "dE/E",
             "steps", "wall [s]", "failure"]
     return head, rows
