@@ -1,7 +1,7 @@
 """What the accuracy options of pair disph buy, measured on small cases.
 
     python -m sphdi.options_study {sedov,noh,contact,sod,kh,mcnally,square} [--set accuracy|switches]
-                                  [--out out/options] [--n N]
+                                  [--out out/options] [--n N] [--only LABEL ...]
 
 Each study runs its cases through the drivers of :mod:`sphdi.extremes` (3-D Sedov
 blast, 2-D Noh implosion, equal-mass high-contrast contact) or :mod:`sphdi.validate`
@@ -11,9 +11,12 @@ disph option set of the chosen list of :data:`OPTIONS`, and prints a markdown ta
 of the numbers the docs quote: the set *accuracy* (conduction, energy exponents;
 doc/stability.md, "Strong shocks and contacts: the options measured";
 doc/validation.md, "Artificial conduction") and the set *switches* (the viscosity
-switches none, balsara, mm97, cd10 and conduction; doc/validation.md, "Viscosity
-switches").  Each run is a few seconds to ~2 min, except McNally at n = 256 (~100k
-particles, ~7 min per option).
+switches none, balsara, mm97, cd10, their sub-keywords and conduction;
+doc/validation.md, "Viscosity switches" and "McNally et al. (2012) with every
+viscosity option").  A case is (formulation, pair disph keywords) or, for the
+validate studies, (formulation, keywords, run.Options fields such as kernel and
+nngb).  Each run is a few seconds to ~2 min, except McNally at n = 256 (~100k
+particles, ~7 min per option on a free core).
 """
 import argparse
 import json
