@@ -12,6 +12,16 @@ Writes out/bench/results.json, out/bench/results.md and PNG plots.
 --compare REV_A REV_B times the cost rows of pair disph with two builds of SPH-DI
 (each commit's plugin built in its own directory; "." is this tree), the two
 interleaved within each repeat, so that a speed-up is a measured ratio.
+
+--threads times pair disph on 1 rank with 1 and 2 OpenMP threads (OMP_NUM_THREADS,
+LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
+
+--footprint [REV ...] measures the memory and the set-up time of the user's run on
+1 rank at the sizes of --sizes with each build (default: this tree), interleaved:
+the peak resident set of the process (its slope over N is the memory per
+particle) and the wall time outside LAMMPS' run loops (per 100k particles, also
+as a slope), with fix disph/h's part of the set-up (the first list build and h
+solve).
 """
 import argparse
 import dataclasses
@@ -127,12 +137,16 @@ def parse_timing(log, steps):
     return loop, loop * cpu_use / 100.0, split, builds, iterations
 
 
-def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None):
+def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None, threads=None):
     """Run ``steps`` steps of the user's run of ``scene`` with ``scheme`` (its input
-    script by :func:`sphdi.run.input_script`) with ``variant``'s SPH-DI; returns
+    script by :func:`sphdi.run.input_script`) with ``variant``'s SPH-DI, on
+    ``threads`` OpenMP threads per rank (None: as the environment says); returns
     the wall loop time, CPU time (1 rank), the split, the list builds and the mean
     h evaluations per particle and solve."""
     variant = variant or this_tree()
+    if threads is not None:
+        variant = dataclasses.replace(variant, env=dict(variant.env or os.environ,
+                                                        OMP_NUM_THREADS=str(threads)))
     os.makedirs(workdir, exist_ok=True)
     data = os.path.join(workdir, "scene.data")
     if not os.path.exists(data):
@@ -201,6 +215,139 @@ def mpi_table(out, n_left, repeats, steps, nngb):
         t1, t2 = statistics.median(loops[1]), statistics.median(loops[2])
         rows.append(dict(scheme=scheme, n=scene.n, wall_np1=t1, wall_np2=t2, speedup=t1 / t2))
     return rows
+
+
+THREADS = (1, 2)
+
+
+def thread_table(out, sizes, repeats, steps, nngb):
+    """pair disph (disph, ssph) on 1 rank with 1 and 2 OpenMP threads on the glass
+    tubes, the two interleaved within each repeat: the speed-up is the median of
+    the per-repeat ratios of the loop times, with the split of each."""
+    rows = []
+    for n_left in sizes:
+        scene = tube(n_left)
+        for scheme in ("disph", "ssph"):
+            samples = {t: [] for t in THREADS}
+            for _ in range(repeats):
+                for t in THREADS:
+                    samples[t].append(time_run(scene, scheme, f"{out}/threads/{n_left}/{scheme}/{t}",
+                                               nngb, steps, threads=t))
+            one, two = (summary(samples[t], samples[1], scene.n, steps) for t in THREADS)
+            speedup = statistics.median(a["loop"] / b["loop"] for a, b in zip(samples[1], samples[2]))
+            # the CPU time of all threads: the work threading adds (with threads that
+            # sleep while they wait, OMP_WAIT_POLICY=passive, it does not depend on
+            # the load of the machine as the wall time does)
+            cpu_ratio = statistics.median(b["cpu"] / a["cpu"] for a, b in zip(samples[1], samples[2]))
+            rows.append(dict(n=scene.n, scheme=scheme, one=one, two=two, speedup=speedup,
+                             cpu_ratio=cpu_ratio))
+    return rows
+
+
+def thread_markdown(rows, load):
+    lines = ["## OpenMP threads (1 rank)", "",
+             f"Microseconds per particle-step of the run loop (wall, medians of the repeats, 1 and "
+             f"2 threads interleaved), the speed-up (median of the per-repeat ratios 1 thread / 2 "
+             f"threads of the loop time), the ratio 2 threads / 1 thread of the CPU time of all "
+             f"threads (the work threading adds), and the split of each (Pair; fix disph/h's h "
+             f"solve + sums and list build); OMP_WAIT_POLICY "
+             f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}, load average at the end {load}.", "",
+             "| N | scheme | 1 thread us | 2 threads us | speed-up | CPU 2 / 1 | 1: Pair, solve, list | "
+             "2: Pair, solve, list |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        split = [", ".join(f"{r[k]['split_us'][s]:.2f}" for s in ("Pair", "h solve + sums", "list build"))
+                 for k in ("one", "two")]
+        lines.append(f"| {r['n']} | {r['scheme']} | {r['one']['wall_us']:.2f} | {r['two']['wall_us']:.2f} | "
+                     f"{r['speedup']:.2f} | {r['cpu_ratio']:.2f} | {split[0]} | {split[1]} |")
+    return "\n".join(lines) + "\n"
+
+
+def footprint_run(scene, scheme, workdir, nngb, steps, variant):
+    """The user's run of ``scene`` (as :func:`time_run`) as one process of its own:
+    its peak resident set (kB, of the process tree), wall time, the time inside
+    LAMMPS' run loops, LAMMPS' own count of its memory, the atoms, the ghosts and
+    fix disph/h's seconds in the set-up (the list build and the h solve of step 0)."""
+    import time
+
+    os.makedirs(workdir, exist_ok=True)
+    data = os.path.join(workdir, "scene.data")
+    if not os.path.exists(data):
+        lammps_data.write_data(data, scene)
+    times, options = bench_options(scene, scheme, nngb, steps)
+    with open(os.path.join(workdir, "in.footprint"), "w") as fh:
+        fh.write(run.input_script(scene, scheme, times, "scene.data", options))
+    for name in os.listdir(workdir):
+        if name.startswith("dump."):
+            os.remove(os.path.join(workdir, name))
+    env = dict(variant.env or os.environ, OMP_NUM_THREADS="1")
+    start = time.perf_counter()
+    process = subprocess.Popen([variant.executable or sphdi.lmp_executable(), "-in", "in.footprint",
+                                "-nocite", "-screen", "none"], cwd=workdir, env=env)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    if status != 0:
+        raise RuntimeError(f"the run in {workdir} failed (status {status})")
+    with open(os.path.join(workdir, "log.lammps")) as fh:
+        log = fh.read()
+    loop = sum(float(m[1]) for m in re.finditer(r"Loop time of ([0-9.eE+-]+)", log))
+    memory = max(float(m[1]) for m in re.finditer(
+        r"Per MPI rank memory allocation \(min/avg/max\) = \S+ \| \S+ \| (\S+) Mbytes", log))
+    row0 = next(line.split() for line in log.splitlines() if line.split()[:1] == ["0"])
+    return dict(rss_kb=usage.ru_maxrss, wall=wall, loop=loop, lammps_mb=memory,
+                natoms=int(re.search(r"with (\d+) atoms", log)[1]),
+                nghost=float(re.search(r"Nghost:\s+(\S+)", log)[1]),
+                setup_list=float(row0[-2]), setup_solve=float(row0[-1]))
+
+
+def footprint(out, revs, sizes, repeats, steps, nngb):
+    """Memory and set-up time of the user's disph run on 1 rank at each size of
+    ``sizes`` with each build of ``revs`` (runs interleaved); per build the slopes
+    over N between the smallest and the largest size: resident set per particle
+    (kB) and wall time outside the run loops per 100k particles (s)."""
+    variants = [this_tree() if rev == "." else build_commit(rev, out) for rev in revs]
+    samples = {(k, n): [] for k in range(len(variants)) for n in sizes}
+    for _ in range(repeats):
+        for n_left in sizes:
+            scene = tube(n_left)
+            for k, variant in enumerate(variants):
+                samples[k, n_left].append(footprint_run(scene, "disph", f"{out}/footprint/{k}/{n_left}",
+                                                        nngb, steps, variant))
+    builds = []
+    for k, variant in enumerate(variants):
+        rows = [{key: statistics.median(x[key] for x in samples[k, n]) for key in samples[k, n][0]}
+                for n in sizes]
+        for r in rows:
+            r["outside"] = r["wall"] - r["loop"]
+        a, b = rows[0], rows[-1]
+        dn = b["natoms"] - a["natoms"]
+        builds.append(dict(name=variant.name, rows=rows,
+                           kb_per_particle=(b["rss_kb"] - a["rss_kb"]) / dn,
+                           setup_per_100k=(b["outside"] - a["outside"]) / dn * 1e5,
+                           plugin_setup_per_100k=(b["setup_list"] + b["setup_solve"]) / b["natoms"] * 1e5))
+    return builds
+
+
+def footprint_markdown(builds, load):
+    lines = ["## Memory and set-up time (1 rank, the user's disph run)", "",
+             f"Per build and N: peak resident set of the process, LAMMPS' own count of its "
+             f"memory, ghosts per atom, wall time of the process outside LAMMPS' run loops "
+             f"(reading the data, the set-ups, the snapshots written between runs, the start of "
+             f"the process) and fix disph/h's part of the first set-up (list build + h solve); "
+             f"per build the slopes over N: kB per particle and seconds per 100k particles "
+             f"(medians of the repeats, builds interleaved); load average at the end {load}.", "",
+             "| build | N | peak RSS MB | LAMMPS MB | ghosts/atom | outside the loop s | "
+             "fix disph/h set-up s |", "|---|---|---|---|---|---|---|"]
+    for b in builds:
+        for r in b["rows"]:
+            lines.append(f"| {b['name']} | {r['natoms']:.0f} | {r['rss_kb'] / 1024:.1f} | "
+                         f"{r['lammps_mb']:.1f} | {r['nghost'] / r['natoms']:.2f} | {r['outside']:.2f} | "
+                         f"{r['setup_list']:.3f} + {r['setup_solve']:.3f} |")
+    lines += ["", "| build | kB per particle | outside the loop, s per 100k | fix disph/h set-up, "
+              "s per 100k |", "|---|---|---|---|"]
+    for b in builds:
+        lines.append(f"| {b['name']} | {b['kb_per_particle']:.2f} | {b['setup_per_100k']:.2f} | "
+                     f"{b['plugin_setup_per_100k']:.2f} |")
+    return "\n".join(lines) + "\n"
 
 
 def compare(out, revs, sizes, repeats, steps, nngb, hcp_size):
@@ -369,8 +516,9 @@ def markdown(results):
     lines += ["", "## MPI", "", "| scheme | N | 1 rank [s] | 2 ranks [s] | speed-up |", "|---|---|---|---|---|"]
     for r in results["mpi"]:
         lines.append(f"| {r['scheme']} | {r['n']} | {r['wall_np1']:.2f} | {r['wall_np2']:.2f} | {r['speedup']:.2f} |")
+    lines += ["", thread_markdown(results["threads"], results["load"])]
     e = results["neighbors"]
-    lines += ["", "## Neighbor list at a 100:1 contrast (3-D)", "",
+    lines += ["## Neighbor list at a 100:1 contrast (3-D)", "",
               f"N = {e['n']}, h ratio {e['h_ratio']:.2f}: {e['entries_per_particle']:.1f} list entries / "
               f"{e['interacting_per_particle']:.1f} interacting pairs per particle = {e['ratio']:.2f} "
               f"(a global cutoff from the largest h would give a dense particle "
@@ -443,6 +591,17 @@ def publish(results, markdown_text, doc, out):
                     "<!-- end: written by make bench -->", body)
 
 
+def write_mode(out, name, result, to_markdown):
+    """The result of one of the modes --footprint, --threads, --compare: as
+    OUT/NAME.json and, with the load average at the end, as OUT/NAME.md (printed)."""
+    with open(f"{out}/{name}.json", "w") as fh:
+        json.dump(result, fh, indent=1)
+    text = to_markdown(result, " ".join(f"{x:.1f}" for x in os.getloadavg()))
+    with open(f"{out}/{name}.md", "w") as fh:
+        fh.write(text)
+    print(text)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="out/bench")
@@ -454,6 +613,12 @@ def main(argv=None):
     ap.add_argument("--compare", nargs=2, metavar=("REV_A", "REV_B"),
                     help="only the cost rows of pair disph with two builds of SPH-DI (git revisions, "
                          "'.' = this tree), interleaved; writes OUT/compare.json and compare.md")
+    ap.add_argument("--threads", action="store_true",
+                    help="only the rows of pair disph on 1 and 2 OpenMP threads (1 rank), interleaved; "
+                         "writes OUT/threads.json and threads.md")
+    ap.add_argument("--footprint", nargs="*", metavar="REV",
+                    help="only the memory and set-up rows, with the builds of these git revisions "
+                         "('.' = this tree, the default); writes OUT/footprint.json and footprint.md")
     ap.add_argument("--sizes", type=int, nargs="+", help="n_left of the glass tubes (default 24 48 192)")
     args = ap.parse_args(argv)
     out = args.out
@@ -461,23 +626,24 @@ def main(argv=None):
     # N grows as n_left at the fixed cross-section: the sizes span a factor 8 in N
     sizes = args.sizes or ([12, 24, 48] if args.quick else [24, 48, 192])
     repeats = 1 if args.quick else args.repeats
+    if args.footprint is not None:
+        return write_mode(out, "footprint", footprint(out, args.footprint or ["."], sizes, repeats,
+                                                      args.steps, args.nngb), footprint_markdown)
+    if args.threads:
+        return write_mode(out, "threads", thread_table(out, sizes, repeats, args.steps, args.nngb),
+                          thread_markdown)
     if args.compare:
-        result = compare(out, args.compare, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
-        load = " ".join(f"{x:.1f}" for x in os.getloadavg())
-        with open(f"{out}/compare.json", "w") as fh:
-            json.dump(result, fh, indent=1)
-        text = compare_markdown(result, load)
-        with open(f"{out}/compare.md", "w") as fh:
-            fh.write(text)
-        print(text)
-        return
+        return write_mode(out, "compare", compare(out, args.compare, sizes, repeats, args.steps, args.nngb,
+                                                  sizes[len(sizes) // 2]), compare_markdown)
     results = dict(machine=f"{os.cpu_count()} cores, {sys.platform}", nngb=args.nngb,
                    steps=args.steps)
     results["cost"] = cost_table(out, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
+    results["threads"] = thread_table(out, sizes[-1:], repeats, args.steps, args.nngb)
     results["neighbors"] = neighbor_efficiency(out, 200 if args.quick else 600)
     results["pareto"] = pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64], args.nngb)
     results["square"] = square_pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64])
+    results["load"] = " ".join(f"{x:.1f}" for x in os.getloadavg())
     with open(f"{out}/results.json", "w") as fh:
         json.dump(results, fh, indent=1)
     results["reading"] = reading(results)

@@ -77,20 +77,20 @@ def sedov(n, out, option_set, cases):
     """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
     from . import extremes
     rows = _extremes_rows(cases, lambda scheme, extra: extremes.sedov_case(3, n, scheme, extra, out),
-                          ("R_sim/R-1", "L1(rho)", "max internal rho/rho2", "dE/E"))
+                          ("radius_error", "l1_rho", "internal_rho_max", "energy_error"))
     head = ["option", "survives", "R/R_exact - 1", "L1(rho)", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
     return head, rows
 
 
 def _extremes_rows(cases, run, keys):
     """One row per (scheme, keywords) of ``cases``: ``run(scheme, keywords)`` gives the
-    record of :mod:`sphdi.extremes`; the row has its numbers ``keys``."""
+    record of :mod:`sphdi.extremes`; the row has its fields ``keys``."""
     rows = []
     for scheme, extra in cases:
         rec = run(scheme, extra)
-        failed = rec["outcome"] == "failed"
-        rows.append([_label(scheme, extra), "no" if failed else "yes"] + [_g(rec["numbers"].get(k)) for k in keys]
-                    + [str(rec["steps"]), f"{rec['wall']:.0f}", rec["why"][:90] if failed else ""])
+        failed = rec.outcome == "failed"
+        rows.append([_label(scheme, extra), "no" if failed else "yes"] + [_g(getattr(rec, k)) for k in keys]
+                    + [str(rec.steps), f"{rec.wall:.0f}", rec.why[:90] if failed else ""])
     return rows
 
 
@@ -103,10 +103,8 @@ def contact(n, out, option_set, cases):
     for ratio, fraction in ratios:
         for scheme, extra in cases:
             rec = extremes.contact_case(n // fraction, ratio, "spacing", scheme, out, t_end=t_end, pair_extra=extra)
-            num = rec["numbers"]
-            rows.append([f"{ratio}:1", _label(scheme, extra), _g(num.get("blip t=0")),
-                         _g(num.get(f"blip t={t_end:g}")), _g(num.get("corner retention")),
-                         _g(num.get("v_rms/c_out")), f"{rec['wall']:.0f}"])
+            rows.append([f"{ratio}:1", _label(scheme, extra), _g(rec.blip0), _g(rec.blip_end),
+                         _g(rec.corner_retention), _g(rec.v_rms), f"{rec.wall:.0f}"])
     head = ["ratio", "option", "blip t=0", f"blip t={t_end:g}", "corner retention", "v_rms/c_out", "wall [s]"]
     return head, rows
 
@@ -134,8 +132,8 @@ def sod(n, out, option_set, cases):
                             keep_snapshots=False)[0]
 
     def row(rec):
-        return [_g(rec.get(k)) for k in ("l1_rho", "l1_p", "l1_vx", "blip", "energy_error")] + \
-            [f"{rec.get('wall', 0):.0f}"]
+        return [_g(rec.l1_rho), _g(rec.l1_p), _g(rec.l1_vx), _g(rec.blip), _g(rec.energy_error),
+                f"{rec.wall or 0:.0f}"]
 
     head = ["option", "L1(rho)", "L1(P)", "L1(vx)", "contact blip", "energy error", "wall [s]"]
     return head, _validation_rows(cases, out, run, row)
@@ -150,10 +148,9 @@ def kh(n, out, option_set, cases):
                            options=options, log=lambda *a: None)[0]
 
     def row(rec):
-        rate = rec.get("growth_rate_measured")
-        return [_g(rec.get("M0")), _g(rec.get("growth_1tau")), _g(rec.get("growth_2tau")),
-                _g(rate / rec["growth_rate_linear"] if rate else None), _g(rec.get("energy_error")),
-                f"{rec.get('wall', 0):.0f}"]
+        rate = rec.growth_rate_measured
+        return [_g(rec.M0), _g(rec.growth_1tau), _g(rec.growth_2tau),
+                _g(rate / rec.growth_rate_linear if rate else None), _g(rec.energy_error), f"{rec.wall or 0:.0f}"]
 
     head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
             "wall [s]"]
@@ -169,10 +166,10 @@ def mcnally(n, out, option_set, cases):
         return validate.mcnally((n,), schemes=(scheme,), out=where, options=options, log=lambda *a: None)[0]
 
     def row(rec):
-        if "failed" in rec:
-            return ["failed: " + rec["failed"][:80], "", "", "", ""]
-        return [f"{100 * rec['deviation']:.0f}%", f"{100 * rec['deviation_t1']:.0f}%", f"{rec['M_1_5']:.4f}",
-                _g(rec.get("energy_error")), f"{rec.get('wall', 0):.0f}"]
+        if rec.failed:
+            return ["failed: " + rec.failed[:80], "", "", "", ""]
+        return [f"{100 * rec.deviation:.0f}%", f"{100 * rec.deviation_t1:.0f}%", f"{rec.M_1_5:.4f}",
+                _g(rec.energy_error), f"{rec.wall or 0:.0f}"]
 
     head = ["option", "max dev. 0.5<=t<=1.5", "dev. at t=1", "M(1.5) (ref 0.148)", "energy error", "wall [s]"]
     return head, _validation_rows(cases, out, run, row)
@@ -182,7 +179,7 @@ def noh(n, out, option_set, cases):
     """The 2-D Noh implosion (cold gas falling in at v0 = 1) at n, to t = 0.6."""
     from . import extremes
     rows = _extremes_rows(cases, lambda scheme, extra: extremes.noh_case(2, n, scheme, extra, out),
-                          ("post-shock rho/rho_post-1", "centre u err (wall heating)", "pre-shock rho err", "dE/E"))
+                          ("post_rho_error", "centre_u_error", "pre_rho_error", "energy_error"))
     head = ["option", "survives", "post-shock rho/rho_post - 1", "centre u err", "pre-shock rho err", "dE/E",
             "steps", "wall [s]", "failure"]
     return head, rows
@@ -198,8 +195,11 @@ def square(n, out, option_set, cases):
                                log=lambda *a: None)[0]
 
     def row(rec):
-        return [_g(rec.get(f"{k}@2")) for k in ("inside_fraction", "corner_retention", "v_rms", "p_l1")] + \
-            [_g(rec.get("energy_error")), f"{rec.get('wall', 0):.0f}"]
+        if rec.failed:
+            return ["failed: " + rec.failed[:80], "", "", "", "", ""]
+        end = rec.at(times[-1])
+        return [_g(end.inside_fraction), _g(end.corner_retention), _g(end.v_rms), _g(end.p_l1),
+                _g(rec.energy_error), f"{rec.wall or 0:.0f}"]
 
     head = ["option", "inside t=2", "corner retention t=2", "v_rms t=2", "L1(P-2.5) t=2", "energy error", "wall [s]"]
     return head, _validation_rows(cases, out, run, row)

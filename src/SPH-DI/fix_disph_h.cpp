@@ -6,6 +6,7 @@
 #include "comm.h"
 #include "domain.h"
 #include "error.h"
+#include "fix_disph_kdk.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
@@ -14,6 +15,7 @@
 #include "output.h"
 #include "pair_disph.h"
 #include "sphdi_lattice.h"
+#include "sphdi_threads.h"
 #include "update.h"
 #include "utils.h"
 
@@ -30,28 +32,31 @@ using SPHDI::Kernel;
 namespace {
 enum { COMM_SUMS, COMM_VEST, COMM_H };    // COMM_VEST: vest and esph
 constexpr int MAX_LIST_PASSES = 6;
+// particles per block of the threaded solve
+constexpr int SOLVE_BLOCK = 64;
 // ghost-cutoff growths within one force evaluation before the run stops
 constexpr int MAX_GROWTHS = 30;
 
-// the per-step arrays, sized for owned and ghost atoms
+// the per-step arrays: sized for owned and ghost atoms (ghosts: the pair terms of
+// ghost atoms need them), or for owned atoms only
 struct StepArray {
   double *FixDISPHH::*member;
   const char *name;
+  bool ghosts;
 };
 const StepArray STEP_ARRAYS[] = {
-    {&FixDISPHH::y, "disph/h:y"},
-    {&FixDISPHH::grad_h_factor, "disph/h:grad_h_factor"},
-    {&FixDISPHH::balsara, "disph/h:balsara"},
-    {&FixDISPHH::yt, "disph/h:yt"},
-    {&FixDISPHH::number_density, "disph/h:number_density"},
-    {&FixDISPHH::divv, "disph/h:divv"},
-    {&FixDISPHH::curlv, "disph/h:curlv"},
-    {&FixDISPHH::signal_velocity, "disph/h:signal_velocity"},
-    {&FixDISPHH::neighbors, "disph/h:neighbors"},
-    {&FixDISPHH::x_weight, "disph/h:x_weight"},
-    {&FixDISPHH::xt_weight, "disph/h:xt_weight"},
-    {&FixDISPHH::sound_speed, "disph/h:sound_speed"},
-    {&FixDISPHH::list_radius, "disph/h:list_radius"},
+    {&FixDISPHH::y, "disph/h:y", true},
+    {&FixDISPHH::grad_h_factor, "disph/h:grad_h_factor", true},
+    {&FixDISPHH::balsara, "disph/h:balsara", true},
+    {&FixDISPHH::yt, "disph/h:yt", false},
+    {&FixDISPHH::number_density, "disph/h:number_density", false},
+    {&FixDISPHH::divv, "disph/h:divv", false},
+    {&FixDISPHH::curlv, "disph/h:curlv", false},
+    {&FixDISPHH::signal_velocity, "disph/h:signal_velocity", false},
+    {&FixDISPHH::neighbors, "disph/h:neighbors", false},
+    {&FixDISPHH::x_weight, "disph/h:x_weight", true},
+    {&FixDISPHH::xt_weight, "disph/h:xt_weight", true},
+    {&FixDISPHH::sound_speed, "disph/h:sound_speed", true},
 };
 }    // namespace
 
@@ -59,11 +64,11 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr),
     divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
     number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
-    neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr),
-    list_radius(nullptr), saved(nullptr), tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25),
-    maxiter(50), maxfail(0.01), cflcheck(1.0), hcap(0.0), want_signal_velocity(0),
-    comm_mode(COMM_SUMS), pair(nullptr), nmax_step(0), list_ncalls(-1), list_margin(0.05),
-    interacting_pairs(0), mean_iterations(0.0), list_seconds(0.0), solve_seconds(0.0)
+    neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr), saved(nullptr),
+    tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0),
+    hcap(0.0), want_signal_velocity(0), comm_mode(COMM_SUMS), pair(nullptr), integrator(nullptr),
+    nmax_step(0), list_ncalls(-1), list_margin(0.05), interacting_pairs(0), mean_iterations(0.0),
+    list_seconds(0.0), solve_seconds(0.0)
 {
   all_gas = igroup == 0;
   if (narg < 4) error->all(FLERR, "Illegal fix disph/h command: fix ID group disph/h NNGB ...");
@@ -179,6 +184,14 @@ void FixDISPHH::init()
       SPHDI::unit_ball_volume(dim) * SPHDI::ipow(Kernel::support, dim) * kern.sigma() * kern.w(0.0);
   ngas = group->count(igroup);
   check_gas_types();
+  integrator = nullptr;
+  for (Fix *f : modify->get_fix_by_style("^disph/kdk$")) {
+    auto *kdk = dynamic_cast<FixDISPHKDK *>(f);
+    if (kdk && kdk->active_only()) integrator = kdk;
+  }
+  if (integrator && pair->viscosity().time_dependent())
+    error->all(FLERR, "Fix disph/h: a time-dependent viscosity switch is not available with fix "
+                      "disph/kdk forces active (alpha would advance with the steps of the others)");
   if (nngb >= ngas)
     error->all(FLERR,
                "Fix disph/h: NNGB = {} is not smaller than the number of particles {} in group {}",
@@ -365,11 +378,14 @@ void FixDISPHH::reneighbor_now()
 
 void FixDISPHH::grow_step_arrays()
 {
-  if (atom->nmax <= nmax_step) return;
-  nmax_step = atom->nmax;
+  const bool grow_all   = atom->nmax > nmax_step;
+  const bool grow_local = atom->nlocal > nowned_step;
+  if (grow_all) nmax_step = atom->nmax;
+  if (grow_local) nowned_step = std::min(atom->nmax, atom->nlocal + atom->nlocal / 8 + 64);
   for (const auto &a : STEP_ARRAYS) {
+    if (!(a.ghosts ? grow_all : grow_local)) continue;
     memory->destroy(this->*a.member);
-    memory->create(this->*a.member, nmax_step, a.name);
+    memory->create(this->*a.member, a.ghosts ? nmax_step : nowned_step, a.name);
   }
 }
 
@@ -415,6 +431,7 @@ void FixDISPHH::setup_pre_force(int)
   // instead, as the earlier run would have on its next step: v holds it until the
   // forces are computed (setup_pre_reverse), so that fix sph, before or after this
   // fix, copies the same value
+  grow_owned(atom->nlocal);
   continuing = update->whichflag == 1 && state_unchanged();
   if (continuing && comm->me == 0)
     utils::logmesg(lmp, "Fix disph/h: the run continues the saved state of the last step (its "
@@ -467,6 +484,7 @@ void FixDISPHH::end_of_step()
 
 void FixDISPHH::save_state()
 {
+  grow_owned(atom->nlocal);
   double **x = atom->x, **v = atom->v, **vest = atom->vest;
   for (int i = 0; i < atom->nlocal; i++) {
     double *row = saved[i];
@@ -518,10 +536,14 @@ void FixDISPHH::min_pre_force(int)
 void FixDISPHH::compute_weights(int nall)
 {
   // instantiated twice: for group all the test is compiled out
-  auto loops = [&](auto gas) {
+  const int nthreads = comm->nthreads;
+  auto loops         = [&](auto gas) {
     const SPHDI::Scheme &scheme = pair->scheme();
     const double *esph          = atom->esph;
     const int *type             = atom->type;
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
+#endif
     for (int j = 0; j < nall; j++) {
       if (!gas(j)) {
         x_weight[j] = xt_weight[j] = sound_speed[j] = 0.0;
@@ -541,6 +563,14 @@ void FixDISPHH::compute_weights(int nall)
   return loops(gas_test());
 }
 
+/* the threads of the solve, the sums and the list build: comm->nthreads (package omp
+   N or OMP_NUM_THREADS), at most one per particle */
+int FixDISPHH::solve_threads(int nlocal) const
+{
+  if (!SPHDI::threads_available()) return 1;
+  return std::max(1, std::min(comm->nthreads, nlocal));
+}
+
 void FixDISPHH::build_list(int nlocal, int nall)
 {
   const double start = MPI_Wtime();
@@ -552,9 +582,10 @@ void FixDISPHH::build_list(int nlocal, int nall)
                  "Fix disph/h: atom {} has smoothing length {} before the neighbor list is "
                  "built at step {} (set hmin, or h in the data file)",
                  atom->tag[i], h[i], update->ntimestep);
+  std::vector<double> list_radius(nall);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
-  support_list.build(atom->x, list_radius, nlocal, nall, domain->dimension, neighbor->skin,
-                     gas_mask(), groupbit);
+  support_list.build(atom->x, list_radius.data(), nlocal, nall, domain->dimension, neighbor->skin,
+                     gas_mask(), groupbit, solve_threads(nlocal));
   list_builds++;
   list_seconds += MPI_Wtime() - start;
 }
@@ -572,14 +603,20 @@ double FixDISPHH::list_complete_radius(int i, double max_displacement) const
    One reduction of two maxima */
 bool FixDISPHH::list_expired(int nlocal, double &max_displacement) const
 {
-  const GasTest gas = gas_test();
-  double local[2]   = {0.0, -1.0e300}, global[2];    // D, max_k 2h_k - R_k + |d_k|
+  const GasTest gas  = gas_test();
+  const int nthreads = solve_threads(nlocal);
+  double dmax = 0.0, excess = -1.0e300;    // D, max_k 2h_k - R_k + |d_k| (maxima: exact)
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1) \
+      reduction(max : dmax, excess)
+#endif
   for (int i = 0; i < nlocal; i++) {
     if (!gas(i)) continue;
     const double d = support_list.displacement(i, atom->x);
-    local[0]       = std::max(local[0], d);
-    local[1]       = std::max(local[1], Kernel::support * h[i] - support_list.built_radius(i) + d);
+    dmax           = std::max(dmax, d);
+    excess         = std::max(excess, Kernel::support * h[i] - support_list.built_radius(i) + d);
   }
+  double local[2] = {dmax, excess}, global[2];
   MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, world);
   max_displacement = global[0];
   return global[1] + global[0] > support_list.skin();
@@ -628,7 +665,8 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
    that grows past the radius the list is complete within has the list rebuilt and
    i solved again; then the velocity terms where they are needed and
    the rate of h along the flow the next step's solve starts from */
-SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCandidates &source)
+SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCandidates &source,
+                                            SPHDI::Candidates &candidates)
 {
   const Kernel &kern = pair->kernel();
   source.select(i);
@@ -667,7 +705,8 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
     // a repeated solve of this step (after a rebuild) finds this step's rate in
     // dlnh_dt already: the change is taken from the previous step's rate
     const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
-    dlnh_dt2[i]           = (rate - previous) / update->dt;
+    // (solved only at the ends of its own steps: the first-order prediction)
+    dlnh_dt2[i] = integrator ? 0.0 : (rate - previous) / update->dt;
   }
   dlnh_dt[i] = rate;
   return s;
@@ -786,6 +825,10 @@ void FixDISPHH::predict_h(int nlocal)
   const double dt    = update->dt;
   const double bound = std::log1p(list_margin);
   const GasTest gas  = gas_test();
+  const int nthreads = solve_threads(nlocal);
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
+#endif
   for (int i = 0; i < nlocal; i++)
     if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
       h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
@@ -794,6 +837,7 @@ void FixDISPHH::predict_h(int nlocal)
 void FixDISPHH::compute_sums()
 {
   const GasTest gas = gas_test();
+  grow_owned(atom->nlocal);
   check_particle_state();
   SolvePass settings;
   settings.velocity_needed = predict || want_signal_velocity || pair->viscosity().uses_balsara() ||
@@ -812,6 +856,7 @@ void FixDISPHH::compute_sums()
   int nlocal = 0;
   for (int growth = 0;; growth++) {
     grow_step_arrays();
+    grow_owned(atom->nlocal);    // (a reneighboring of the last pass may have brought atoms)
     nlocal         = atom->nlocal;
     const int nall = nlocal + atom->nghost;
     compute_weights(nall);
@@ -838,20 +883,56 @@ void FixDISPHH::compute_sums()
       double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
       settings.target          = {nngb, tol, hmin, hcap, maxiter};
       settings.weights         = {x_weight, xt_weight};
-      ListCandidates source(support_list, atom->x, xt_weight);
-      for (int i = 0; i < nlocal; i++) {
-        if (!gas(i)) continue;
-        const SPHDI::SmoothingSolution s = solve_h(i, settings, source);
-        iterations += s.evaluations;
-        if (s.status == SPHDI::SmoothingStatus::CAP) {
-          local_sum[CAPPED]++;
-          local_max[H_NEEDED] = std::max(local_max[H_NEEDED], s.h_needed);
-        } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
-          local_sum[NONCONVERGED]++;
-        if (Kernel::support * h[i] > list_complete_radius(i, settings.max_displacement))
-          local_max[OUTGROWN] = 1.0;
-        local_max[HMAX] = std::max(local_max[HMAX], h[i]);
+      // the particles in small blocks that the threads take one at a time (a thread
+      // with less of a core takes fewer); each solve is the particle's own, and the
+      // counts are integers and maxima, so nothing depends on the number of threads
+      const int nthreads = solve_threads(nlocal);
+      if (static_cast<int>(thread_candidates.size()) < nthreads) thread_candidates.resize(nthreads);
+      std::vector<bigint> chunk_sum(NSUM * nthreads, 0);
+      std::vector<double> chunk_max(NMAX * nthreads, 0.0);
+#if defined(_OPENMP)
+#  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
+#endif
+      {
+        const int c = SPHDI::thread_index();
+        ListCandidates source(support_list, atom->x, xt_weight);
+        bigint *csum = &chunk_sum[NSUM * c];
+        double *cmax = &chunk_max[NMAX * c];
+#if defined(_OPENMP)
+#  pragma omp for schedule(dynamic, SOLVE_BLOCK)
+#endif
+        for (int i = 0; i < nlocal; i++) {
+          if (!gas(i)) continue;
+          // an inactive particle keeps the sums of its last solve and the h predicted
+          // along the flow
+          if (integrator && !integrator->is_active(i)) {
+            const double *kept = integrator->kept_sums(i);
+            y[i]               = kept[0];
+            grad_h_factor[i]   = kept[1];
+            balsara[i]         = kept[2];
+            number_density[i]  = kept[3];
+            signal_velocity[i] = kept[4];
+            dlnh_dt[i]         = kept[5];
+            continue;
+          }
+          const SPHDI::SmoothingSolution s = solve_h(i, settings, source, thread_candidates[c]);
+          csum[ITERATIONS] += s.evaluations;
+          if (s.status == SPHDI::SmoothingStatus::CAP) {
+            csum[CAPPED]++;
+            cmax[H_NEEDED] = std::max(cmax[H_NEEDED], s.h_needed);
+          } else if (s.status == SPHDI::SmoothingStatus::NOT_CONVERGED)
+            csum[NONCONVERGED]++;
+          if (Kernel::support * h[i] > list_complete_radius(i, settings.max_displacement))
+            cmax[OUTGROWN] = 1.0;
+          cmax[HMAX] = std::max(cmax[HMAX], h[i]);
+        }
       }
+      for (int c = 0; c < nthreads; c++) {
+        for (int k = 0; k < NSUM; k++) local_sum[k] += chunk_sum[NSUM * c + k];
+        for (int k : {OUTGROWN, H_NEEDED, HMAX})
+          local_max[k] = std::max(local_max[k], chunk_max[NMAX * c + k]);
+      }
+      iterations += local_sum[ITERATIONS];
       local_sum[ITERATIONS] = iterations;
       local_conditioning(nlocal, local_max[KAPPA], local_sum[ILLCONDITIONED]);
       if (cflcheck > 0.0) local_max[MINUS_COURANT] = -local_courant_limit(nlocal);
@@ -923,6 +1004,15 @@ void FixDISPHH::compute_sums()
   check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
   if (pair->viscosity().time_dependent()) advance_alpha(nlocal, settings.in_setup);
+  for (int i = 0; integrator && i < nlocal; i++) {
+    double *kept = integrator->kept_sums(i);
+    kept[0]      = y[i];
+    kept[1]      = grad_h_factor[i];
+    kept[2]      = balsara[i];
+    kept[3]      = number_density[i];
+    kept[4]      = signal_velocity[i];
+    kept[5]      = dlnh_dt[i];
+  }
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, sums_per_atom());
   for (int i = 0; i < nlocal; i++) saved[i][SAVED_EFORCE] = atom->esph[i];
@@ -996,17 +1086,26 @@ void FixDISPHH::check_conditioning(double kappa_max, bigint above)
    cflcheck times it; later steps are counted and reported at the end of the run */
 double FixDISPHH::local_courant_limit(int nlocal, double courant_number) const
 {
-  double limit = NO_COURANT_LIMIT;
-  for (int i = 0; i < nlocal; i++) {
-    const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
-    if (vsig > 0.0) limit = std::min(limit, courant_number * Kernel::support * h[i] / vsig);
-  }
-  // comoving run: the physical support a 2h over the physical signal velocity
-  // (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities)
-  const SPHDI::ComovingFactors &cf = pair->comoving();
-  if (cf.active && limit < NO_COURANT_LIMIT)
-    limit *= want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale;
+  double limit       = NO_COURANT_LIMIT;
+  const int nthreads = solve_threads(nlocal);
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1) \
+      reduction(min : limit)
+#endif
+  for (int i = 0; i < nlocal; i++) limit = std::min(limit, courant_limit(i, courant_number));
   return limit;
+}
+
+/* comoving run: the physical support a 2h over the physical signal velocity
+   (estimated with 2 a^(-3(gamma-1)/2) c without the signal velocities) */
+double FixDISPHH::courant_limit(int i, double courant_number) const
+{
+  const double vsig = want_signal_velocity ? signal_velocity[i] : 2.0 * sound_speed[i];
+  if (!(vsig > 0.0)) return NO_COURANT_LIMIT;
+  const double limit               = courant_number * Kernel::support * h[i] / vsig;
+  const SPHDI::ComovingFactors &cf = pair->comoving();
+  if (!cf.active) return limit;
+  return limit * (want_signal_velocity ? cf.length_scale : cf.length_scale / cf.sound_scale);
 }
 
 void FixDISPHH::check_time_step(double global_limit)
@@ -1099,20 +1198,32 @@ double FixDISPHH::compute_vector(int n)
   return result;
 }
 
+/* h and alpha go to the ghosts: sized as LAMMPS' per-atom arrays */
 void FixDISPHH::grow_arrays(int nmax)
 {
   memory->grow(h, nmax, "disph/h:h");
-  memory->grow(dlnh_dt, nmax, "disph/h:dlnh_dt");
-  memory->grow(dlnh_dt2, nmax, "disph/h:dlnh_dt2");
   memory->grow(alpha, nmax, "disph/h:alpha");
-  memory->grow(divv_prev, nmax, "disph/h:divv_prev");
-  memory->grow(saved, nmax, NSAVED, "disph/h:saved");
+}
+
+/* the persistent arrays of owned atoms only (the rates of h, the last div v, the
+   saved state), grown when an atom index [0, n) needs them: by the callbacks that
+   store an atom (set_arrays, copy_arrays, unpack_exchange, unpack_restart) and
+   before the loops over the owned atoms */
+void FixDISPHH::grow_owned(int n)
+{
+  if (n <= nmax_owned) return;
+  nmax_owned = std::max(n, std::min(atom->nmax, n + n / 8 + 64));
+  memory->grow(dlnh_dt, nmax_owned, "disph/h:dlnh_dt");
+  memory->grow(dlnh_dt2, nmax_owned, "disph/h:dlnh_dt2");
+  memory->grow(divv_prev, nmax_owned, "disph/h:divv_prev");
+  memory->grow(saved, nmax_owned, NSAVED, "disph/h:saved");
 }
 
 // atoms created during a run start without h (solved from the limit downwards),
 // without a saved state and without alpha (the switch's initial value at the next solve)
 void FixDISPHH::set_arrays(int i)
 {
+  grow_owned(i + 1);
   h[i]       = 0.0;
   dlnh_dt[i] = dlnh_dt2[i] = 0.0;
   alpha[i]                 = ALPHA_UNSET;
@@ -1122,6 +1233,7 @@ void FixDISPHH::set_arrays(int i)
 
 void FixDISPHH::copy_arrays(int i, int j, int)
 {
+  grow_owned(std::max(i, j) + 1);
   h[j]         = h[i];
   dlnh_dt[j]   = dlnh_dt[i];
   dlnh_dt2[j]  = dlnh_dt2[i];
@@ -1147,6 +1259,7 @@ int FixDISPHH::pack_exchange(int i, double *buf)
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
 {
+  grow_owned(nlocal + 1);
   h[nlocal]                 = buf[0];
   dlnh_dt[nlocal]           = buf[1];
   dlnh_dt2[nlocal]          = buf[2];
@@ -1171,6 +1284,7 @@ int FixDISPHH::pack_restart(int i, double *buf)
 // restart files of earlier versions hold h only, or h and the saved state
 void FixDISPHH::unpack_restart(int nlocal, int nth)
 {
+  grow_owned(nlocal + 1);
   double **extra = atom->extra;
   int m          = 0;
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
@@ -1279,6 +1393,9 @@ void FixDISPHH::unpack_forward_comm(int n, int first, double *buf)
 
 double FixDISPHH::memory_usage()
 {
-  return static_cast<double>(atom->nmax) * (5 + NSAVED) * sizeof(double) +
-         static_cast<double>(std::size(STEP_ARRAYS)) * nmax_step * sizeof(double);
+  double bytes = static_cast<double>(atom->nmax) * 2 * sizeof(double) +
+                 static_cast<double>(nmax_owned) * (3 + NSAVED) * sizeof(double);
+  for (const auto &a : STEP_ARRAYS)
+    bytes += static_cast<double>(a.ghosts ? nmax_step : nowned_step) * sizeof(double);
+  return bytes;
 }

@@ -85,8 +85,13 @@ class FixDISPHH : public Fix {
   // signal velocity
   static constexpr double NO_COURANT_LIMIT = 1.0e300;
   double local_courant_limit(int nlocal, double courant_number = 1.0) const;
+  // the Courant limit C 2h_i/v_sig,i of one particle (fix disph/kdk's step of each
+  // particle), physical in a comoving run; NO_COURANT_LIMIT without a signal velocity
+  double courant_limit(int i, double courant_number = 1.0) const;
 
-  // per-particle results (owned atoms; h, y, grad_h_factor, balsara also on ghosts)
+  // per-particle results (owned atoms; h, alpha, y, grad_h_factor, balsara, the
+  // weights and the sound speed also on ghosts: the arrays of owned atoms only are
+  // not sized for the ghosts, which in a narrow periodic box outnumber them)
   double *h;            // smoothing length (persistent, migrates, restart)
   double *dlnh_dt;      // d ln h/dt the constraint gives along the flow at the
                         // last solve (persistent, migrates; recomputed by the
@@ -110,7 +115,6 @@ class FixDISPHH : public Fix {
   double *x_weight;           // x_j of the sums (owned and ghost atoms)
   double *xt_weight;          // xt_j of the sums (owned and ghost atoms)
   double *sound_speed;        // c_j (owned and ghost atoms)
-  double *list_radius;        // radius each atom had at the last list build
 
   // the state of the last step, written to restart files and kept between runs: a
   // run that starts from it unchanged evaluates its first forces with what the
@@ -177,9 +181,13 @@ class FixDISPHH : public Fix {
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
 
   PairDISPH *pair;
-  int nmax_step;      // allocated length of the per-step arrays
-  bool all_gas;       // group all: no atom is filtered out
-  bigint ngas = 0;    // atoms in the group, counted at init
+  class FixDISPHKDK *integrator;    // with forces active: solve its active particles only
+  int nmax_step;             // allocated length of the per-step arrays of owned and ghost atoms
+  int nowned_step = 0;       // and of those of owned atoms only
+  int nmax_owned  = 0;       // allocated length of the persistent arrays of owned atoms only
+  void grow_owned(int n);    // to hold atoms [0, n)
+  bool all_gas;              // group all: no atom is filtered out
+  bigint ngas = 0;           // atoms in the group, counted at init
   const int *gas_mask() const { return all_gas ? nullptr : atom->mask; }
   void check_gas_types();
   void clear_non_gas(int nlocal);
@@ -187,10 +195,12 @@ class FixDISPHH : public Fix {
   // the variable-support neighbor list, rebuilt when LAMMPS reneighbors or when it
   // may miss a pair (the particles moved, the supports grew: list_expired)
   SPHDI::SupportNeighborList support_list;
-  bigint list_ncalls;              // neighbor->ncalls at the last rebuild
-  double list_margin;              // the list radius at a build: 2h (1 + list_margin)
-  bigint interacting_pairs;        // pairs inside max(2h_i, 2h_j) at the last force pass
-  SPHDI::Candidates candidates;    // of the particle being solved (a buffer kept between them)
+  bigint list_ncalls;          // neighbor->ncalls at the last rebuild
+  double list_margin;          // the list radius at a build: 2h (1 + list_margin)
+  bigint interacting_pairs;    // pairs inside max(2h_i, 2h_j) at the last force pass
+  // of the particle being solved, one per thread (buffers kept between the solves)
+  std::vector<SPHDI::Candidates> thread_candidates;
+  int solve_threads(int nlocal) const;
 
   // a condition counted over a run: warned once at its first occurrence, the
   // total reported at the end of the run
@@ -243,7 +253,8 @@ class FixDISPHH : public Fix {
   bool list_expired(int nlocal, double &max_displacement) const;
   double list_complete_radius(int i, double max_displacement) const;
   class ListCandidates;
-  SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source);
+  SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source,
+                                   SPHDI::Candidates &candidates);
   template <SPHDI::KernelType T, bool TC92>
   double velocity_terms(int i, const SPHDI::Candidates &cand);
   void check_particle_state();

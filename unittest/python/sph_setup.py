@@ -21,10 +21,11 @@ def perturbed_lattice(n_per_side, dim, box=1.0, jitter=0.0, seed=1):
 
 def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types=None,
           gamma=5 / 3, pair="disph disph", nngb=None, fix_h_extra="", hmax=None, newton="on",
-          rho_guess=None, units="lj", coeffs=None, thickness=1.0):
+          rho_guess=None, units="lj", coeffs=None, thickness=1.0, threads=1):
     """A ready-to-run LAMMPS instance with pair disph, fix disph/h and fix sph, in the
     unit style ``units``; ``coeffs`` replaces the line ``pair_coeff * * GAMMA``;
-    ``thickness`` is the z extent of a 2-D box."""
+    ``thickness`` is the z extent of a 2-D box; ``threads``: OpenMP threads
+    (package omp)."""
     n = len(mass)
     types = np.ones(n, dtype=int) if types is None else np.asarray(types)
     masses = {t: mass[types == t][0] for t in np.unique(types)}
@@ -42,6 +43,7 @@ def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types
                 lo[k] -= pad
                 hi[k] += pad
     lmp.commands_string(f"""
+        package omp {int(threads)}
         units {units}
         dimension {dim}
         boundary {bnd}
@@ -51,6 +53,7 @@ def build(x, v, mass, esph, dim, box_lengths, periodic=(True, True, True), types
         region box block {lo[0]} {hi[0]} {lo[1]} {hi[1]} {lo[2]} {hi[2]}
         create_box {int(types.max())} box
         """)
+    assert lmp.extract_setting("nthreads") == threads
     for t, m in masses.items():
         lmp.command(f"mass {t} {float(m)!r}")
     ids = np.arange(1, n + 1, dtype=np.int32)
@@ -111,6 +114,33 @@ def write_random_gas(directory, n_per_side, seed):
     lmp.command(f"write_data {directory}/gas.data")
     lmp.close()
     return directory
+
+
+RESTART_HEAD = """
+units lj
+atom_style sph
+atom_modify map array
+{setup}
+{pair}
+fix h all disph/h 40
+fix integrate all sph
+fix dt all disph/dt 0.3{dt_keywords}
+compute st all disph/atom{st_columns}
+neighbor 0.02 bin
+neigh_modify every 1 delay 0 check yes
+{timestep}
+"""
+
+
+def restart_script(setup, pair_style, body, dt_keywords="", st_columns=""):
+    """The input of the restart tests on the gas of :func:`write_random_gas`:
+    ``setup`` (read_data gas.data, or read_restart FILE: then the pair style and
+    the time step come from the restart file), fix disph/h, sph, disph/dt (with
+    ``dt_keywords``), compute disph/atom st (with ``st_columns``), then ``body``."""
+    fresh = not setup.startswith("read_restart")
+    return RESTART_HEAD.format(setup=setup, pair=f"{pair_style}\npair_coeff * * 1.6666666666666667" if fresh else "",
+                               timestep="timestep 1e-3" if fresh else "", dt_keywords=dt_keywords,
+                               st_columns=st_columns) + body
 
 
 def cubic_gas_commands(units="lj", u=1.0):
