@@ -365,6 +365,8 @@ timestep 1e-4
         lines += "run 0 post no\n"
         k += 1
         t = k * thermo_dt
+    if integrator is None and t_end < thermo_dt:
+        return lines    # no run yet (a set-up only): compute st cannot be dumped
     return lines + f"write_dump all custom final.dump id x y z vx vy vz mass {DUMP_COLUMNS}\n"
 
 

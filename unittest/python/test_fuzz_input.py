@@ -221,7 +221,7 @@ def test_extreme_values_end_with_an_error_or_finish(old, new, tmp_path):
 # the time integration of the SPH atoms: wrong ones stop, suspect ones warn
 INTEGRATORS = [
     ("fix i all nve", "error", r"64 of 64 atoms are in no fix that integrates the internal energy "
-                               r"esph \(fix sph, fix sph/stationary, fix disph/cosmo; this run has: fix i nve\)"),
+                               r"esph \(fix sph, fix sph/stationary, fix disph/kdk, fix disph/cosmo; this run has: fix i nve\)"),
     ("", "error", r"64 of 64 atoms are in no fix that integrates .*this run has: none"),
     ("group half id 1:32\nfix i half sph\nfix n all nve", "error", r"32 of 64 atoms are in no fix"),
     ("fix i all sph\nfix n all nve", "finished",
