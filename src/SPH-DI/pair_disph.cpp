@@ -198,11 +198,12 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const double cond_scale                 = conduction_.comoving_signal_scale(cf);
   bigint interacting                      = 0;
   // fix disph/kdk forces active: a pair with an active particle gives the force and
-  // energy rate to its active members only (the owner of a ghost computes its own)
-  const FixDISPHKDK *only = integrator;
+  // energy rate to its active members only (the owner of a ghost computes its own);
+  // the flags of the owned atoms are read once per evaluation (pair_loops)
+  const char *only = integrator ? active_flags.data() : nullptr;
 
   for (int i = ibegin; i < iend; i++) {
-    const bool active_i = !only || only->is_active(i);
+    const bool active_i = !only || only[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
@@ -217,7 +218,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
       if (j < i) continue;    // an owned pair seen from its other member
-      const bool active_j = j < nlocal && (!only || only->is_active(j));
+      const bool active_j = j < nlocal && (!only || only[j]);
       if (!active_i && !active_j) continue;
       const double delx   = xi - x[j][0];
       const double dely   = yi - x[j][1];
@@ -338,6 +339,10 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
     if (static_cast<int>(buf.size()) < 4 * nlocal) buf.resize(4 * static_cast<size_t>(atom->nmax));
   double *f     = nlocal > 0 ? atom->f[0] : nullptr;
   double *desph = atom->desph;
+  if (integrator) {
+    active_flags.resize(nlocal);
+    for (int i = 0; i < nlocal; i++) active_flags[i] = integrator->is_active(i);
+  }
 
 #if defined(_OPENMP)
 #  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
@@ -919,7 +924,7 @@ void *PairDISPH::extract(const char *name, int &dim)
 double PairDISPH::memory_usage()
 {
   double bytes = Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
-                 (cond_u.capacity() + cond_p.capacity()) * sizeof(double);
+                 (cond_u.capacity() + cond_p.capacity()) * sizeof(double) + active_flags.capacity();
   for (const auto &buf : thread_rates) bytes += buf.capacity() * sizeof(double);
   return bytes;
 }

@@ -76,6 +76,7 @@ class PairDISPH : public Pair {
   double cut_global;    // 2 hmax from fix disph/h
   FixDISPHH *fix_h;
   const class FixDISPHKDK *integrator;        // with forces active: the active particles only
+  std::vector<char> active_flags;             // of the owned atoms, this force evaluation
   bool energy_predicted = false;              // the integrator predicts esph to the end of the step
   const SPHDI::ComovingFactors *comoving_;    // of fix disph/cosmo, nullptr without
   static const SPHDI::ComovingFactors static_factors;
