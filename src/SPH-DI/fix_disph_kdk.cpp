@@ -78,9 +78,10 @@ void FixDISPHKDK::register_callbacks()
 
 FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
     Fix(lmp, narg, arg), cfl(0.3), accel_eta(0.0), dtmax_user(0.0), has_tend(false), tend(0.0),
-    max_bin(0), levels(2), active_forces(false), fix_h(nullptr), softening(nullptr), t0(0.0),
-    dt_max(0.0), now(0), next(0), started(false), landing(false), stopped_run(false), updates(0.0),
-    substeps(0.0), wakeups(0.0), too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
+    max_bin(0), levels(2), limiter_pass(PUSH), active_forces(false), fix_h(nullptr),
+    softening(nullptr), t0(0.0), dt_max(0.0), now(0), next(0), started(false), landing(false),
+    stopped_run(false), updates(0.0), substeps(0.0), wakeups(0.0), too_deep_run(0.0), deepest(0),
+    state(nullptr), callbacks(false)
 {
   grow_arrays(atom->nmax);
 
@@ -99,6 +100,7 @@ FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
   dynamic_group_allow = 0;
   maxexchange         = NSTATE;
   comm_forward        = 1;
+  comm_reverse        = 1;
 }
 
 FixDISPHKDK::~FixDISPHKDK()
@@ -142,6 +144,10 @@ bool FixDISPHKDK::parse_keyword(const std::string &kw, const char *val, bool wit
         error->all(FLERR, "Fix {}: limiter must be an integer >= 0 (bins) or no, got {}", style,
                    val);
     }
+  } else if (kw == "limitpass") {
+    if (strcmp(val, "push") != 0 && strcmp(val, "gather") != 0)
+      error->all(FLERR, "Fix {}: limitpass must be push or gather, got {}", style, val);
+    limiter_pass = strcmp(val, "push") == 0 ? PUSH : GATHER;
   } else if (kw == "forces") {
     if (strcmp(val, "all") != 0 && strcmp(val, "active") != 0)
       error->all(FLERR, "Fix {}: forces must be all or active, got {}", style, val);
@@ -201,16 +207,34 @@ int FixDISPHKDK::maxsize_restart()
   return NSTATE + 1;
 }
 
-// the bins of the ghost atoms, for the limiter
+// the limiter's bins of the ghost atoms
 int FixDISPHKDK::pack_forward_comm(int n, int *list, double *buf, int, int *)
 {
-  for (int k = 0; k < n; k++) buf[k] = state[list[k]][BIN];
+  for (int k = 0; k < n; k++) buf[k] = limited[list[k]];
   return n;
 }
 
 void FixDISPHKDK::unpack_forward_comm(int n, int first, double *buf)
 {
-  for (int k = 0; k < n; k++) state[first + k][BIN] = buf[k];
+  for (int k = 0; k < n; k++) limited[first + k] = static_cast<int>(buf[k]);
+}
+
+// the bounds pushed to ghost atoms, to their owners (the largest of them)
+int FixDISPHKDK::pack_reverse_comm(int n, int first, double *buf)
+{
+  for (int k = 0; k < n; k++) buf[k] = limited[first + k];
+  return n;
+}
+
+void FixDISPHKDK::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  for (int k = 0; k < n; k++) {
+    const int i    = list[k];
+    const int need = static_cast<int>(buf[k]);
+    if (need <= limited[i]) continue;
+    limited[i] = need;    // (a ghost that passes it on to its owner in a later swap)
+    if (i < atom->nlocal && need - levels > 0) to_push.push_back(i);
+  }
 }
 
 double FixDISPHKDK::memory_usage()
@@ -410,41 +434,70 @@ void FixDISPHKDK::schedule()
 }
 
 /* Saitoh & Makino (2009): no particle's step more than 2^levels times that of a
-   neighbor (r < max(2h_i, 2h_j)). A particle synchronised now takes the smaller step
-   at once; one in the middle of its step is woken: its step ends at the first tick
-   on the grid of the smaller one (it is kicked there with the force of that time).
-   Repeated until no bin changes (a change may move a neighbor's bound). */
+   neighbor (r < max(2h_i, 2h_j)): k_i >= max_j k_j - levels, applied until no bin
+   changes (a raised bin may bound the neighbors of its own neighbors). The bins
+   this gives are the smallest that satisfy the rule for every pair (the bounds only
+   raise bins), found by pushing or by gathering (limitpass). Then a particle
+   synchronised now takes the smaller step at once; one in the middle of its step is
+   woken: its step ends at the first tick on the grid of the smaller one (it is
+   kicked there with the force of that time). */
 void FixDISPHKDK::limit_neighbors()
+{
+  const int nlocal = atom->nlocal;
+  const int nall   = nlocal + atom->nghost;
+  limited.assign(nall, 0);
+  for (int i = 0; i < nlocal; i++)
+    if ((atom->mask[i] & groupbit) && fix_h->is_gas(i))
+      limited[i] = static_cast<int>(state[i][BIN]);
+  comm->forward_comm(this, 1);
+  if (limiter_pass == PUSH)
+    limit_by_pushing();
+  else
+    limit_by_gathering();
+
+  const double n     = static_cast<double>(now);
+  double woken_local = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(atom->mask[i] & groupbit) || !fix_h->is_gas(i)) continue;
+    const int need = limited[i];
+    if (state[i][BIN] >= need) continue;
+    state[i][BIN] = need;
+    if (state[i][BEGIN] == n)    // its step begins now
+      state[i][END] = static_cast<double>(now + TimeBins::ticks(need));
+    else {
+      wake(i, need);
+      woken_local += 1.0;
+    }
+  }
+  double woken;
+  MPI_Allreduce(&woken_local, &woken, 1, MPI_DOUBLE, MPI_SUM, world);
+  wakeups += woken;
+}
+
+/* every gas particle takes the largest bound of its neighbors, the bins are sent
+   to the ghosts, until no bin changes: a pass over all pairs and a forward
+   communication per round (the reference of limit_by_pushing) */
+void FixDISPHKDK::limit_by_gathering()
 {
   const SPHDI::SupportNeighborList &list = fix_h->support_neighbors();
   double **x                             = atom->x;
   const double *h                        = fix_h->h;
   const int nlocal                       = atom->nlocal;
-  const double n                         = static_cast<double>(now);
-  double woken_local                     = 0.0;
   for (int pass = 0;; pass++) {
-    comm->forward_comm(this, 1);
     double changed = 0.0;
     for (int i = 0; i < nlocal; i++) {
       if (!(atom->mask[i] & groupbit) || !fix_h->is_gas(i)) continue;
       const int *jlist = list.neighbors(i);
       const int jnum   = list.count(i);
-      double nb_max    = 0.0;
+      int nb_max       = 0;
       for (int jj = 0; jj < jnum; jj++) {
         const int j     = jlist[jj];
         const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
         const double reach = SPHDI::Kernel::support * std::max(h[i], h[j]);
-        if (dx * dx + dy * dy + dz * dz < reach * reach) nb_max = std::max(nb_max, state[j][BIN]);
+        if (dx * dx + dy * dy + dz * dz < reach * reach) nb_max = std::max(nb_max, limited[j]);
       }
-      const int need = static_cast<int>(nb_max) - levels;
-      if (state[i][BIN] >= need) continue;
-      state[i][BIN] = need;
-      if (state[i][BEGIN] == n)    // its step begins now
-        state[i][END] = static_cast<double>(now + TimeBins::ticks(need));
-      else {
-        wake(i, need);
-        woken_local += 1.0;
-      }
+      if (limited[i] >= nb_max - levels) continue;
+      limited[i] = nb_max - levels;
       changed += 1.0;
     }
     double any;
@@ -452,10 +505,53 @@ void FixDISPHKDK::limit_neighbors()
     if (any == 0.0) break;
     if (pass > 2 * TimeBins::MAX_BIN)
       error->all(FLERR, "Fix {}: the limiter did not settle at step {}", style, update->ntimestep);
+    comm->forward_comm(this, 1);
   }
-  double woken;
-  MPI_Allreduce(&woken_local, &woken, 1, MPI_DOUBLE, MPI_SUM, world);
-  wakeups += woken;
+}
+
+/* only a particle deeper than `levels` bins can bound a neighbor: each such owned
+   particle raises its neighbors (owned and ghost) to its bin - levels, a raised
+   owned particle pushes in turn; the bounds of the ghosts go to their owners
+   (reverse communication, the largest), who push on, until no bound is left. The
+   work follows the deep particles and their neighbors, not all pairs */
+void FixDISPHKDK::limit_by_pushing()
+{
+  const SPHDI::SupportNeighborList &list = fix_h->support_neighbors();
+  double **x                             = atom->x;
+  const double *h                        = fix_h->h;
+  const int nlocal                       = atom->nlocal;
+  to_push.clear();
+  for (int i = 0; i < nlocal; i++)
+    if ((atom->mask[i] & groupbit) && fix_h->is_gas(i) && limited[i] - levels > 0)
+      to_push.push_back(i);
+  for (int round = 0;; round++) {
+    double ghosts_raised = 0.0;
+    while (!to_push.empty()) {
+      const int j = to_push.back();
+      to_push.pop_back();
+      const int bound  = limited[j] - levels;
+      const int *ilist = list.neighbors(j);
+      const int inum   = list.count(j);
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        if (limited[i] >= bound) continue;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double reach = SPHDI::Kernel::support * std::max(h[i], h[j]);
+        if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+        limited[i] = bound;
+        if (i >= nlocal)
+          ghosts_raised += 1.0;
+        else if (bound - levels > 0)
+          to_push.push_back(i);
+      }
+    }
+    double any;
+    MPI_Allreduce(&ghosts_raised, &any, 1, MPI_DOUBLE, MPI_SUM, world);
+    if (any == 0.0) break;
+    if (round > 2 * TimeBins::MAX_BIN)
+      error->all(FLERR, "Fix {}: the limiter did not settle at step {}", style, update->ntimestep);
+    comm->reverse_comm(this, 1);    // raises owners, to_push gets those to push on
+  }
 }
 
 /* particle i, in the middle of its step, ends it at the first tick after now on

@@ -58,6 +58,8 @@ class FixDISPHKDK : public Fix {
   int maxsize_restart() override;
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
 
   // the per-atom state (columns of the per-atom array; the first four are the
@@ -143,8 +145,13 @@ class FixDISPHKDK : public Fix {
   double dtmax_user;    // largest dt_max (0: none)
   bool has_tend;        // the run ends at tend (the end of a derived style)
   double tend;
-  int max_bin;           // the deepest bin (0: one step for all)
-  int levels;            // the limiter: neighbors within this many bins (-1: no limiter)
+  int max_bin;    // the deepest bin (0: one step for all)
+  int levels;     // the limiter: neighbors within this many bins (-1: no limiter)
+  // how the limiter finds its bounds: the particles that can bound a neighbor push
+  // their bound to their neighbors (PUSH), or every particle gathers the bins of its
+  // neighbors, repeated until none changes (GATHER, the reference); the same bins
+  enum LimiterPass { PUSH, GATHER };
+  LimiterPass limiter_pass;
   bool active_forces;    // forces for the active particles only
 
   FixDISPHH *fix_h;      // the gas's fix disph/h (nullptr: no gas, no CFL limit)
@@ -166,12 +173,18 @@ class FixDISPHKDK : public Fix {
   double **state;                       // per atom, NSTATE columns
   std::vector<double> wanted;           // dt each synchronised particle wants
   bool callbacks;                       // the atom callbacks are registered
+  // the limiter's bins of owned and ghost atoms (at least the bin of each), and the
+  // owned atoms whose bound is still to be pushed to their neighbors
+  std::vector<int> limited;
+  std::vector<int> to_push;
 
   void start_state();
   void schedule();
   void choose_full_step();
   double wanted_step(int i) const;
   void limit_neighbors();
+  void limit_by_gathering();
+  void limit_by_pushing();
   void wake(int i, int k);
   void set_dt(double dt);
   void thermo_at_end();

@@ -226,6 +226,39 @@ def test_one_and_two_ranks_agree(hot_spot, tmp_path, forces):
         assert np.abs(out[1][c] - out[2][c]).max() <= 1e-10 * max(np.abs(out[1][c]).max(), 1e-300), c
 
 
+@pytest.mark.parametrize("limiter", ["1", "2"])
+def test_the_limiter_pushing_from_the_deep_bins_gives_the_bins_of_gathering(hot_spot, tmp_path, limiter):
+    """limitpass push (the default: only the particles more than `limiter` bins deep
+    raise their neighbors, the bounds on ghost atoms go to their owners) finds the
+    same bins as limitpass gather (every particle takes the largest bound of its
+    neighbors, repeated until none changes) at every sub-step, on 1 and 2 ranks,
+    with wake-ups: the same least bins of the rule, so the same run to the bit."""
+    snaps = {}
+    for nprocs, mode in ((1, "gather"), (1, "push"), (2, "push"), (2, "gather")):
+        where = tmp_path / f"{mode}{nprocs}"
+        where.mkdir()
+        (where / "gas.data").write_bytes((hot_spot / "gas.data").read_bytes())
+        log = run(where, f"disph/kdk bins 6 limiter {limiter} limitpass {mode} forces active", 40,
+                  nprocs=nprocs, dump_every=1)
+        rows = thermo(log)
+        snaps[mode, nprocs] = read_steps(where / "steps.dump")
+        assert len(snaps[mode, nprocs]) == 41
+        if (mode, nprocs) == ("gather", 1):
+            assert check_bin_changes(snaps[mode, nprocs], rows[:, 9], True) > 0    # it wakes particles
+    reference = snaps["gather", 1]
+    for key in (("push", 1),):
+        for a, b in zip(reference, snaps[key]):
+            for c in COLUMNS:
+                assert np.array_equal(a[c], b[c]), (key, c)
+    # two ranks: the same bins at every sub-step, the state to round-off
+    for key in (("push", 2), ("gather", 2)):
+        for a, b in zip(reference, snaps[key]):
+            for c in ("f_integrate[1]", "f_integrate[2]", "f_integrate[3]", "f_integrate[4]"):
+                assert np.array_equal(a[c], b[c]), (key, c)
+            for c in COLUMNS:
+                assert np.abs(a[c] - b[c]).max() <= 1e-10 * max(np.abs(a[c]).max(), 1e-300), (key, c)
+
+
 @pytest.mark.parametrize("nprocs, forces", [(1, "all"), (2, "all"), (1, "active"), (2, "active")])
 def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_path, nprocs, forces):
     """2N sub-steps in one run against N, write_restart (at a tick where only some
@@ -256,6 +289,7 @@ def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_
     ("disph/kdk accel 0.1", r"keyword accel needs a gravity pair style"),
     ("disph/kdk bins", r"keyword 'bins' needs a value"),
     ("disph/kdk forces some", r"forces must be all or active, got some"),
+    ("disph/kdk limitpass all", r"limitpass must be push or gather, got all"),
     ("disph/kdk binz 3", r"Fix disph/kdk: unknown keyword 'binz'"),
     ("disph/kdk cfl 0\nfix dt all disph/dt 0.3", r"Fix disph/kdk integrates .* remove fix disph/dt"),
     ("disph/kdk cfl 0", r"nothing limits the time step .* give dtmax"),
