@@ -203,7 +203,8 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const char *only = integrator ? active_flags.data() : nullptr;
 
   for (int i = ibegin; i < iend; i++) {
-    const bool active_i = !only || only[i];
+    // an inactive row is skipped: its pairs with active atoms are taken from their rows
+    if (only && !only[i]) continue;
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
@@ -216,10 +217,9 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
 
     for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj];
-      if (j < i) continue;    // an owned pair seen from its other member
+      const int j         = jlist[jj];
       const bool active_j = j < nlocal && (!only || only[j]);
-      if (!active_i && !active_j) continue;
+      if (j < i && active_j) continue;    // an owned pair seen from its other (active) member
       const double delx   = xi - x[j][0];
       const double dely   = yi - x[j][1];
       const double delz   = zi - x[j][2];
@@ -308,7 +308,6 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       }
     }
     if (!std::isfinite(fxi + fyi + fzi + dei) && share.bad_atom < 0) share.bad_atom = i;
-    if (!active_i) continue;
     fout[3 * i] += fxi;
     fout[3 * i + 1] += fyi;
     fout[3 * i + 2] += fzi;
