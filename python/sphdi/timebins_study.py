@@ -1,8 +1,8 @@
 """Individual time steps on the 3-D Sedov-Taylor blast: the shock radius against the
 exact solution and the cost in particle-updates (the particles advanced, summed over
 the sub-steps) of fix disph/kdk with time bins and the limiter (forces for all
-particles, or for the active ones only), with time bins and no limiter, with one step
-for all, and of fix sph + fix disph/dt.
+particles, or for the active ones only, also at half the Courant number), with time
+bins and no limiter, with one step for all, and of fix sph + fix disph/dt.
 
     python -m sphdi.timebins_study [--n 16] [--bins 8] [--scheme ssph] [--pair-extra ...] [--out out/timebins]
 
@@ -20,7 +20,12 @@ from . import extremes, run
 INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""),
                ("disph/kdk bins {bins} limiter 2", "bins {bins} limiter 2"),
                ("disph/kdk bins {bins} limiter no", "bins {bins} limiter no"),
-               ("disph/kdk bins {bins} limiter 2 forces active", "bins {bins} limiter 2 forces active"))
+               ("disph/kdk bins {bins} limiter 2 forces active", "bins {bins} limiter 2 forces active"),
+               # the energy error of the bins comes from the pairs whose members are kicked
+               # over different intervals: a smaller Courant number for the accuracy of
+               # one step for all (the later cfl overrides that of Options)
+               ("disph/kdk bins {bins} limiter 2 forces active cfl 0.15",
+                "bins {bins} limiter 2 forces active cfl 0.15"))
 
 
 def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS):

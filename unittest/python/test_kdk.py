@@ -308,7 +308,7 @@ def test_sedov_blast_with_bins_and_limiter_matches_one_step_for_a_fifth_of_the_w
     steps: the shock lags (-5.8 %) and the energy error is 30 times larger."""
     from sphdi import timebins_study
 
-    kdk = timebins_study.INTEGRATORS[1:]    # fix sph's: test_one_step_for_all_conserves_energy...
+    kdk = timebins_study.INTEGRATORS[1:5]    # fix sph: test_one_step_for_all_conserves_energy...; not cfl 0.15
     rows = {r["integrator"]: r for r in timebins_study.study(16, 8, str(tmp_path), integrators=kdk)}
     one = rows["disph/kdk bins 0"]
     limited = rows["disph/kdk bins 8 limiter 2"]
