@@ -30,6 +30,7 @@
 #include "fix_disph_h.h"
 #include "force.h"
 #include "group.h"
+#include "kspace.h"
 #include "memory.h"
 #include "modify.h"
 #include "output.h"
@@ -78,10 +79,10 @@ void FixDISPHKDK::register_callbacks()
 
 FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
     Fix(lmp, narg, arg), cfl(0.3), accel_eta(0.0), dtmax_user(0.0), has_tend(false), tend(0.0),
-    max_bin(0), levels(2), limiter_pass(PUSH), active_forces(false), fix_h(nullptr),
-    softening(nullptr), t0(0.0), dt_max(0.0), now(0), next(0), started(false), landing(false),
-    stopped_run(false), updates(0.0), substeps(0.0), wakeups(0.0), too_deep_run(0.0), deepest(0),
-    state(nullptr), callbacks(false)
+    max_bin(0), levels(2), limiter_pass(PUSH), active_forces(false), kspace_sync(false),
+    fix_h(nullptr), softening(nullptr), t0(0.0), dt_max(0.0), now(0), next(0), started(false),
+    landing(false), stopped_run(false), updates(0.0), substeps(0.0), wakeups(0.0),
+    too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
 {
   grow_arrays(atom->nmax);
 
@@ -148,6 +149,10 @@ bool FixDISPHKDK::parse_keyword(const std::string &kw, const char *val, bool wit
     if (strcmp(val, "push") != 0 && strcmp(val, "gather") != 0)
       error->all(FLERR, "Fix {}: limitpass must be push or gather, got {}", style, val);
     limiter_pass = strcmp(val, "push") == 0 ? PUSH : GATHER;
+  } else if (kw == "kspace") {
+    if (strcmp(val, "substep") != 0 && strcmp(val, "sync") != 0)
+      error->all(FLERR, "Fix {}: kspace must be substep or sync, got {}", style, val);
+    kspace_sync = strcmp(val, "sync") == 0;
   } else if (kw == "forces") {
     if (strcmp(val, "all") != 0 && strcmp(val, "active") != 0)
       error->all(FLERR, "Fix {}: forces must be all or active, got {}", style, val);
@@ -271,6 +276,13 @@ void FixDISPHKDK::init()
     auto *soft = static_cast<double **>(force->pair->extract("softening", dim));
     if (soft && dim == 2) softening = soft;
   }
+  if (kspace_sync && !force->kspace)
+    error->all(FLERR, "Fix {}: kspace sync needs a kspace style", style);
+  if (kspace_sync && force->kspace->compute_flag)
+    error->all(FLERR,
+               "Fix {}: kspace sync computes the kspace force itself at the full "
+               "synchronisations: add kspace_modify compute no",
+               style);
   if (accel_eta > 0.0 && !softening)
     error->all(FLERR,
                "Fix {}: keyword accel needs a gravity pair style with a softening length "
@@ -310,6 +322,7 @@ void FixDISPHKDK::setup(int)
   if (now == 0) {    // a full synchronisation: every particle starts a step
     for (int i = 0; i < atom->nlocal; i++)
       state[i][KICKED] = state[i][END] = state[i][BEGIN] = state[i][BIN] = 0.0;
+    if (kspace_sync) long_range_force();
     schedule();
     return;
   }
@@ -334,10 +347,12 @@ double FixDISPHKDK::wanted_step(int i) const
     if (c < FixDISPHH::NO_COURANT_LIMIT) dt = c;
   }
   if (softening && accel_eta > 0.0) {
-    double **f = atom->f;
-    const double fmag =
-        force->ftm2v * std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
-    const double eps = softening[atom->type[i]][atom->type[i]];
+    // the whole force: with kspace sync plus the kspace force of the last full
+    // synchronisation
+    double fi[3];
+    for (int k = 0; k < 3; k++) fi[k] = atom->f[i][k] + (kspace_sync ? state[i][FLONG + k] : 0.0);
+    const double fmag = force->ftm2v * std::sqrt(fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2]);
+    const double eps  = softening[atom->type[i]][atom->type[i]];
     if (fmag > 0.0 && eps > 0.0)
       dt = std::min(dt, accel_eta * std::sqrt(eps * acceleration_scale() * mass(i) / fmag));
   }
@@ -554,6 +569,40 @@ void FixDISPHKDK::limit_by_pushing()
   }
 }
 
+/* kspace sync: the kspace force at the present positions into f_long (the forces
+   of f are kept as they are), with its energy for the thermo output of the step */
+void FixDISPHKDK::long_range_force()
+{
+  const int nlocal = atom->nlocal;
+  double **f       = atom->f;
+  std::vector<double> kept(3 * static_cast<size_t>(nlocal));
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      kept[3 * i + k] = f[i][k];
+      f[i][k]         = 0.0;
+    }
+  force->kspace->compute(1, 0);
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      state[i][FLONG + k] = f[i][k];
+      f[i][k]             = kept[3 * i + k];
+    }
+}
+
+/* kspace sync: every particle's velocity kicked with the long-range force over the
+   ticks lo .. hi (at a full synchronisation, where every v is the end-of-step one) */
+void FixDISPHKDK::long_range_kick(IntTime lo, IntTime hi)
+{
+  double **v         = atom->v;
+  const double k     = kick(lo, hi) * force->ftm2v;
+  const double scale = velocity_scale(hi == TICKS ? TICKS : 0);
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const double minv = 1.0 / mass(i);
+    for (int d = 0; d < 3; d++) v[i][d] += k * minv * state[i][FLONG + d] / scale;
+  }
+}
+
 /* particle i, in the middle of its step, ends it at the first tick after now on
    the grid of bin k: its step is then [B_i, E_i'], whose middle is M' = (B_i + E_i')/2,
    so the first half kick (with the force and rate of the start of the step) is
@@ -584,6 +633,9 @@ double FixDISPHKDK::kick(IntTime lo, IntTime hi)
 
 void FixDISPHKDK::initial_integrate(int)
 {
+  // kspace sync: the first half of the long-range kick, over the first half of the
+  // largest step (before the particles' own first kicks, which read w from v)
+  if (kspace_sync && now == 0) long_range_kick(0, TICKS / 2);
   double **x          = atom->x;
   double **v          = atom->v;
   double **f          = atom->f;
@@ -655,6 +707,12 @@ void FixDISPHKDK::final_integrate()
     }
     st[KICKED] = nx;
     active += 1.0;
+  }
+  // kspace sync: the long-range force of the end of the largest step and its second
+  // half kick (every particle is at the end of its step there)
+  if (kspace_sync && next == TICKS) {
+    long_range_force();
+    long_range_kick(TICKS / 2, TICKS);
   }
   double total;
   MPI_Allreduce(&active, &total, 1, MPI_DOUBLE, MPI_SUM, world);

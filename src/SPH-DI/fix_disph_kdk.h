@@ -80,7 +80,8 @@ class FixDISPHKDK : public Fix {
     EKICK,
     SUMS,
     NSUMS  = 6,
-    NSTATE = SUMS + NSUMS
+    FLONG  = SUMS + NSUMS,    // kspace sync: the kspace force of the last full synchronisation
+    NSTATE = FLONG + 3
   };
   // forces, energy rates and SPH sums for the active particles only (keyword forces
   // active, with bins > 0): pair disph and fix disph/h ask is_active for owned atoms
@@ -153,6 +154,7 @@ class FixDISPHKDK : public Fix {
   enum LimiterPass { PUSH, GATHER };
   LimiterPass limiter_pass;
   bool active_forces;    // forces for the active particles only
+  bool kspace_sync;      // the kspace force computed here at the full synchronisations only
 
   FixDISPHH *fix_h;      // the gas's fix disph/h (nullptr: no gas, no CFL limit)
   double **softening;    // of the gravity pair style (nullptr: none)
@@ -177,6 +179,9 @@ class FixDISPHKDK : public Fix {
   // owned atoms whose bound is still to be pushed to their neighbors
   std::vector<int> limited;
   std::vector<int> to_push;
+  // kspace sync: the kspace force at the present positions (state FLONG)
+  void long_range_force();
+  void long_range_kick(IntTime lo, IntTime hi);
 
   void start_state();
   void schedule();

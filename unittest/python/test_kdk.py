@@ -290,6 +290,8 @@ def test_restart_in_the_middle_of_the_bins_continues_to_round_off(hot_spot, tmp_
     ("disph/kdk bins", r"keyword 'bins' needs a value"),
     ("disph/kdk forces some", r"forces must be all or active, got some"),
     ("disph/kdk limitpass all", r"limitpass must be push or gather, got all"),
+    ("disph/kdk kspace every", r"kspace must be substep or sync, got every"),
+    ("disph/kdk kspace sync", r"kspace sync needs a kspace style"),
     ("disph/kdk binz 3", r"Fix disph/kdk: unknown keyword 'binz'"),
     ("disph/kdk cfl 0\nfix dt all disph/dt 0.3", r"Fix disph/kdk integrates .* remove fix disph/dt"),
     ("disph/kdk cfl 0", r"nothing limits the time step .* give dtmax"),

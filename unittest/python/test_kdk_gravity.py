@@ -177,6 +177,52 @@ def test_grav_long_filters_its_pairs_and_computes_kspace_for_all(ball):
         assert np.all(np.linalg.norm(f[~active] - f_all[~active], axis=1) > 1e-3 * kspace_only)
 
 
+def kspace_run(where, ball, integrate, nprocs=1):
+    """The ball with grav/long + MSM to t = 0.2; with kspace sync the kspace force of
+    fix disph/kdk (kspace_modify compute no). Returns the final positions and the
+    energy error."""
+    where.mkdir()
+    (where / "ball_q.data").write_bytes((ball / "ball_q.data").read_bytes())
+    text = script(f"disph/kdk {integrate}", 2000, gravity="msm")
+    if "kspace sync" in integrate:
+        text = text.replace("kspace_modify cutoff/adjust no", "kspace_modify compute no cutoff/adjust no")
+    rows = [r.split() for r in lmp_mpi(nprocs, text, str(where)).splitlines()]
+    rows = [[float(w) for w in r] for r in rows if len(r) == 7 and r[0].isdigit()]
+    final = read_last_dump(where / "steps.dump")
+    x = np.stack([final[c] for c in "xyz"], axis=1)
+    return x, abs(rows[-1][4] - rows[0][4]) / abs(rows[0][4])
+
+
+def test_kspace_force_on_the_largest_step(ball, tmp_path):
+    """kspace sync: the MSM force is computed at the full synchronisations only and
+    kicked over the largest step in two halves (as TreePM codes kick with their PM
+    force). With one step for all that is the run of kspace substep; with bins 6
+    the trajectories stay within the difference the long-range force's variation
+    over dt_max makes, 1 and 2 ranks agree to round-off. Measured (t = 0.2):
+    energy error 3.8e-7 (substep) and 2.9e-6 (sync), positions 1.7e-6 apart;
+    about 5 kspace evaluations instead of 57."""
+    one = "cfl 0 accel 0.02 dtmax 0.05 bins 0 tend 0.2"
+    x_sub0, e_sub0 = kspace_run(tmp_path / "sub0", ball, one)
+    x_sync0, e_sync0 = kspace_run(tmp_path / "sync0", ball, one + " kspace sync")
+    assert np.abs(x_sync0 - x_sub0).max() <= 1e-12
+    assert e_sync0 == pytest.approx(e_sub0, rel=1e-6)
+    x_sub, e_sub = kspace_run(tmp_path / "sub6", ball, BINS)
+    x_sync, e_sync = kspace_run(tmp_path / "sync6", ball, BINS + " kspace sync")
+    x_sync2, _ = kspace_run(tmp_path / "sync6np2", ball, BINS + " kspace sync", nprocs=2)
+    print(f"energy error: substep {e_sub:.2e}, sync {e_sync:.2e}; largest position difference "
+          f"{np.abs(x_sync - x_sub).max():.2e}")
+    assert 0.0 < np.abs(x_sync - x_sub).max() < 2e-5
+    assert e_sync < 1e-5
+    assert np.abs(x_sync2 - x_sync).max() <= 1e-12
+
+
+def test_kspace_sync_needs_kspace_compute_no(ball, tmp_path):
+    (tmp_path / "ball_q.data").write_bytes((ball / "ball_q.data").read_bytes())
+    with pytest.raises(RuntimeError, match=r"kspace sync computes the kspace force itself .* "
+                                           r"add kspace_modify compute no"):
+        lmp_mpi(1, script(f"disph/kdk {BINS} kspace sync", 1, gravity="msm"), str(tmp_path))
+
+
 def test_one_step_for_all_is_velocity_verlet(ball):
     """bins 0 with dtmax: the kick-drift-kick of fix nve with the same step."""
     dt = 0.004
