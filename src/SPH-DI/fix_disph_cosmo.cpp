@@ -82,7 +82,8 @@ FixDISPHCosmo::FixDISPHCosmo(LAMMPS *lmp, int narg, char **arg) :
     } else if (kw == "softmax") {
       soft_max = number();
       if (!(soft_max > 0.0)) error->all(FLERR, "Fix disph/cosmo: softmax must be > 0, got {}", val);
-    } else if (kw == "limiter" || kw == "forces" || !parse_keyword(kw, val, false)) {
+    } else if (kw == "limiter" || kw == "limitpass" || kw == "forces" || kw == "kspace" ||
+               !parse_keyword(kw, val, false)) {
       // (the keywords of time bins do not apply to one step for all)
       error->all(FLERR, "Fix disph/cosmo: unknown keyword '{}'", kw);
     }
