@@ -649,6 +649,7 @@ void FixDISPHKDK::initial_integrate(int)
   const double s_now  = velocity_scale(now);
   const double inv_s  = 1.0 / velocity_scale(next);
   const double n      = static_cast<double>(now);
+  const double kl     = kspace_sync ? kick(TICKS / 2, next) * ftm2v : 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     double *st        = state[i];
@@ -667,11 +668,12 @@ void FixDISPHKDK::initial_integrate(int)
       }
       st[KICKED] = static_cast<double>(mid);
     }
-    // drifted, and predicted at the next tick for the forces there
+    // drifted, and predicted at the next tick for the forces there (with kspace
+    // sync also the kspace force, kicked to the middle of the largest step)
     const double kp = kick(static_cast<IntTime>(st[KICKED]), next) * ftm2v;
     for (int k = 0; k < 3; k++) {
       x[i][k] += st[W + k] * drift;
-      v[i][k] = (st[W + k] + kp * minv * st[F + k]) * inv_s;
+      v[i][k] = (st[W + k] + kp * minv * st[F + k] + kl * minv * st[FLONG + k]) * inv_s;
       if (gas) vest[i][k] = v[i][k];
     }
     if (gas) esph[i] = st[EKICK] + kp * st[DESPH];

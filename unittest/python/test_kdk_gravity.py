@@ -269,6 +269,25 @@ def test_evrard_with_bins_and_forces_active_follows_one_step_for_all(tmp_path):
     assert np.abs(b["vr"] - g["vr"]).max() < 0.02
 
 
+def test_kspace_sync_with_one_step_for_all_is_the_substep_run_with_gas(tmp_path):
+    """The Evrard collapse (533 particles, SSPH, grav/long + MSM, t = 0.4) with one
+    step for all: kspace sync (the kspace force kicked by the fix, in the velocities
+    the SPH forces see predicted with it) gives the run of kspace substep to
+    round-off."""
+    from sphdi import gravity as gv
+
+    final = {}
+    for name, integrator, modify in (("substep", "", ""), ("sync", "kspace sync", "compute no")):
+        directory = tmp_path / name
+        th = gv.run_evrard(str(directory), n=500, scheme="ssph", gravity="msm", softening=0.12,
+                           t_end=0.4, integrator=integrator, msm_modify=modify, accuracy=1e-3 / 500)
+        assert th["time"][-1] == pytest.approx(0.4, abs=1e-12)
+        final[name] = read_last_dump(directory / "final.dump")
+    for c in ("x", "y", "z", "vx", "vy", "vz", "u"):
+        a, b = final["substep"][c], final["sync"][c]
+        assert np.abs(a - b).max() <= 1e-10 * np.abs(a).max(), c
+
+
 def test_evrard_input_refuses_fix_disph_dt_keywords_with_fix_disph_kdk():
     from sphdi import gravity as gv
 
