@@ -667,7 +667,7 @@ REMEDIES = [
      "into vacuum use `overflow clamp` with an `hmax` (the outermost particles keep h = hmax and the "
      "neighbors they have), or continue in several shorter runs (each run re-derives the cap)"),
     (r"unresolved: median",
-     "`overflow clamp` with a cap far below what the expansion needs (the default `hgrow`, 1.25 x the "
+     "`overflow clamp` with a cap far below what the expansion needs (the default `hgrow`, 1.1 x the "
      "largest h per run): every particle ends held at the cap without neighbors, a ballistic cloud "
      "(finite, energy conserved, no longer a fluid); give the `hmax` the expanded gas needs"),
     (r"internal energy esph = -",

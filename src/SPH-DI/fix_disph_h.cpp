@@ -65,7 +65,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
     divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
     number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
     neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr), saved(nullptr),
-    tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.25), maxiter(50), maxfail(0.01), cflcheck(1.0),
+    tol(1.0e-4), hmin(0.0), hmax_user(0.0), hgrow(1.1), maxiter(50), maxfail(0.01), cflcheck(1.0),
     hcap(0.0), want_signal_velocity(0), comm_mode(COMM_SUMS), pair(nullptr), integrator(nullptr),
     nmax_step(0), list_ncalls(-1), list_margin(0.05), interacting_pairs(0), mean_iterations(0.0),
     list_seconds(0.0), solve_seconds(0.0)

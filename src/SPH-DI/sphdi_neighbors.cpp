@@ -290,6 +290,13 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     for (int i = chunks_[c].first; i < last; i++) offset_[i + 1] += base;
     base = offset_[last];
   }
+  // the grids serve the search only: their memory (a copy of the positions and radii
+  // of all owned and ghost atoms) is returned until the next build
+  for (int l = 0; l < nlevel_; l++) {
+    Level &lev = levels_[l];
+    for (Grid *g : {&lev.fine, &lev.coarse, &lev.blocks}) g->release();
+    std::vector<int>().swap(lev.atoms);
+  }
 }
 
 }    // namespace SPHDI

@@ -52,9 +52,9 @@ def test_constraint_met_everywhere(dim, formulation):
 
 
 def test_limit_grows_without_hmax_and_a_small_hmax_is_an_error():
-    """No density guess: every particle starts at the mean spacing, and 1.25 x that
-    h is too small for the sparse side. Without hmax the ghost cutoff grows within
-    the setup and the solve is that of the O(N^2) reference; an hmax below what the
+    """No density guess: every particle starts at the mean spacing, and the default
+    limit hgrow = 1.1 x that h is too small for the sparse side. Without hmax the
+    ghost cutoff grows within the setup and the solve is that of the O(N^2) reference; an hmax below what the
     sparse side needs stops the run naming the hmax that holds it, and that one runs."""
     dim = 3
     x, rel = graded_lattice(24, 8, dim)
@@ -66,7 +66,7 @@ def test_limit_grows_without_hmax_and_a_small_hmax_is_an_error():
     st = S.run0(lmp)
     hcap = lmp.extract_fix("h", 0, 1, 4)
     lmp.close()
-    assert st["h"].max() > 1.25 * h_mean and hcap >= 1.25 * st["h"].max()
+    assert st["h"].max() > 1.1 * h_mean and hcap >= 1.1 * st["h"].max()
     r = ref.evaluate(st["x"], st["v"], mass, esph, np.full(N, 5 / 3), st["h"], dim, (1, 1, 1),
                      (True,) * 3, "disph")
     assert np.abs(r["measure"] / 50 - 1).max() <= 1e-4
@@ -127,7 +127,7 @@ def free_surface_square(seed=3):
 
 def test_free_surface_grows_the_limit_at_setup_and_hmax_error_says_which_hmax_holds(tmp_path):
     """The free surface needs about 1.3 x the interior h at the start, more than the
-    default limit 1.25 x the estimate: the limit grows within the setup (reported
+    default limit 1.1 x the estimate: the limit grows within the setup (reported
     at the end of the run) and every particle meets the constraint. With hmax the
     limit is fixed: the error gives the h needed and an hmax that holds it, and it does."""
     x, mass, esph, rho = free_surface_square()

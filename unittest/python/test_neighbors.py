@@ -6,6 +6,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 import sph_setup as S
+from mpi_run import lmp_mpi, ranks
 
 CONTRAST = 100.0
 
@@ -122,4 +123,56 @@ def test_reused_list_misses_no_pair_over_many_steps_of_a_moving_gas(threads):
     # four times the budget of the skin test (skin + margin): a list never rebuilt
     # would miss pairs
     assert moved > 1.5 * h0
+    assert 2 <= builds < steps / 2
+
+
+def test_reused_list_misses_no_pair_on_two_ranks(tmp_path):
+    """The moving gas of the test above on 2 MPI ranks, 40 steps in one run: the
+    lists of each rank are kept over steps and reach ghost atoms of the other rank
+    (the ghost cutoff 2 hcap + skin, hcap = hgrow x the largest h); at every step
+    the neighbors inside 2h_i and the pairs inside max(2h_i, 2h_j) are those of a
+    brute-force search over all particles, with the list built on fewer than half
+    the steps."""
+    S.write_random_gas(tmp_path, 10, seed=5)
+    N = 1000
+    h0 = 0.5 * (40 / (4 / 3 * np.pi * N)) ** (1 / 3)
+    steps = 40
+    log = lmp_mpi(2, f"""
+units lj
+atom_style sph
+atom_modify map array
+read_data gas.data
+pair_style disph disph
+pair_coeff * * {5 / 3!r}
+fix h all disph/h 40
+fix integrate all sph
+compute state all disph/atom
+neighbor {0.5 * h0!r} bin
+neigh_modify every 1 delay 0 check yes
+timestep {0.05 * h0!r}
+thermo_style custom step f_h[7] f_h[13]
+thermo_modify format float %.17g
+thermo 1
+dump steps all custom 1 steps.dump id x y z c_state[1] c_state[12]
+dump_modify steps sort id format float %.17g
+run {steps}
+""", str(tmp_path))
+    assert ranks(log) == 2
+    rows = [line.split() for line in log.splitlines()]
+    rows = [[float(w) for w in r] for r in rows if len(r) == 3 and r[0].isdigit()]
+    assert [int(r[0]) for r in rows] == list(range(steps + 1))
+    lines = (tmp_path / "steps.dump").read_text().splitlines()
+    start = 0
+    for step in range(steps + 1):
+        assert int(lines[start + 1]) == step and int(lines[start + 3]) == N
+        snap = np.array([[float(w) for w in line.split()] for line in lines[start + 9:start + 9 + N]])
+        start += 9 + N
+        counts, interacting_ordered = brute_force_pairs(snap[:, 1:4] % 1.0, snap[:, 4], np.ones(3))
+        assert np.array_equal(snap[:, 5].astype(int), counts - 1), f"step {step}"
+        assert round(rows[step][1] * N) == interacting_ordered, f"step {step}"
+    # the particles moved over four times the skin + margin budget of one list
+    first = np.array([[float(w) for w in line.split()] for line in lines[9:9 + N]])
+    d = snap[:, 1:4] - first[:, 1:4]
+    assert np.abs(d - np.round(d)).max() > 1.5 * h0
+    builds = rows[-1][2]
     assert 2 <= builds < steps / 2
