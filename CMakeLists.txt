@@ -25,6 +25,20 @@ option(SPHDI_ENABLE_TESTING "Build the C++ unit tests (needs GoogleTest)" ON)
 include(SPHDILammps)
 sphdi_find_lammps()
 
+# the `omp simd` loops (the sums over a particle's neighbors) vectorise with or
+# without OpenMP threads. They are written without branches (both sides of a
+# choice computed, one selected), which needs square roots that set no errno and
+# arithmetic that may be computed where its result is discarded (no traps); neither
+# flag changes a computed value (no reassociation, no fused multiply-add)
+include(CheckCXXCompilerFlag)
+foreach(_flag -fopenmp-simd -fno-math-errno -fno-trapping-math)
+  string(MAKE_C_IDENTIFIER "SPHDI_HAVE${_flag}" _var)
+  check_cxx_compiler_flag(${_flag} ${_var})
+  if(${_var})
+    add_compile_options(${_flag})
+  endif()
+endforeach()
+
 add_library(sphdiplugin MODULE
   src/SPH-DI/sphdi_plugin.cpp
   src/SPH-DI/pair_disph.cpp

@@ -636,18 +636,28 @@ class FixDISPHH::ListCandidates final : public SPHDI::CandidateSource {
     const int *jlist = list_.neighbors(i_);
     const int jnum   = list_.count(i_);
     out.reserve(jnum);
-    const double *xi       = x_[i_];
+    const double *x0 = x_[0];    // atom->x is one contiguous block
+    const double xi = x0[3 * i_], yi = x0[3 * i_ + 1], zi = x0[3 * i_ + 2];
     const double radius_sq = radius * radius;
-    int ncand              = 0;
+    int *index             = out.index.data();
+    double *r              = out.r.data();
+    // every entry is written, the end advanced only for a candidate: no branch to
+    // mispredict on the entries outside the radius; the distances and weights of
+    // the candidates after, in a loop that vectorises
+    int ncand = 0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j     = jlist[jj];
-      const double dx = xi[0] - x_[j][0], dy = xi[1] - x_[j][1], dz = xi[2] - x_[j][2];
+      const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
       const double rsq = dx * dx + dy * dy + dz * dz;
-      if (rsq >= radius_sq) continue;
-      out.index[ncand] = j;
-      out.r[ncand]     = std::sqrt(rsq);
-      out.xt[ncand]    = xt_[j];
-      ncand++;
+      index[ncand]     = j;
+      r[ncand]         = rsq;
+      ncand += rsq < radius_sq;
+    }
+    double *xt = out.xt.data();
+#pragma omp simd
+    for (int k = 0; k < ncand; k++) {
+      r[k]  = std::sqrt(r[k]);
+      xt[k] = xt_[index[k]];
     }
     out.count  = ncand;
     out.radius = radius;
@@ -689,10 +699,16 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
   double dyt_dt = 0.0;    // d yt_i/dt at fixed h
   if (pass.velocity_needed) {
     const bool tc92 = kern.tc92();
+    // div v and curl v for the Balsara factor and the time-dependent alpha
+    const bool with_switch = pair->viscosity().uses_balsara() || pair->viscosity().time_dependent();
     SPHDI::with_kernel_type(kern.type(), [&](auto kernel_type) {
       constexpr SPHDI::KernelType T = decltype(kernel_type)::value;
-      dyt_dt                        = tc92 ? velocity_terms<T, true>(i, candidates)
-                                           : velocity_terms<T, false>(i, candidates);
+      if (with_switch)
+        dyt_dt = tc92 ? velocity_terms<T, true, true>(i, candidates)
+                      : velocity_terms<T, false, true>(i, candidates);
+      else
+        dyt_dt = tc92 ? velocity_terms<T, true, false>(i, candidates)
+                      : velocity_terms<T, false, false>(i, candidates);
     });
   } else {
     divv[i] = curlv[i] = signal_velocity[i] = 0.0;
@@ -712,55 +728,74 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
   return s;
 }
 
-/* div v, |curl v| (for the Balsara switch) and the signal velocity (for fix
+/* div v, |curl v| (for the Balsara switch, SWITCH) and the signal velocity (for fix
    disph/dt) of particle i at its final h, only where they are needed; returns
-   d yt_i/dt at fixed h (with the kernel's own derivative; only with predict) */
-template <SPHDI::KernelType T, bool TC92>
-double FixDISPHH::velocity_terms(int i, const SPHDI::Candidates &cand)
+   d yt_i/dt at fixed h (with the kernel's own derivative; only with predict).
+   One branch-free pass over the candidates (those beyond the support and i itself
+   masked out), vectorised with the sums reduced in lanes */
+template <SPHDI::KernelType T, bool TC92, bool SWITCH>
+double FixDISPHH::velocity_terms(int i, SPHDI::Candidates &cand)
 {
   const SPHDI::Viscosity &visc = pair->viscosity();
   const bool need_balsara      = visc.uses_balsara();
-  // div v and curl v for the Balsara factor and the time-dependent alpha
-  const bool need_switch = need_balsara || visc.time_dependent();
   const bool need_vsig = want_signal_velocity != 0 || visc.evolution == SPHDI::AlphaEvolution::CD10;
   const double beta    = pair->viscosity().beta;
-  double **x           = atom->x;
-  double **vest        = atom->vest;
-  const double hh      = h[i];
-  const double hinv    = 1.0 / hh;
-  const double gnorm   = pair->kernel().sigma() * SPHDI::ipow(hinv, domain->dimension + 1);
+  const double *x0     = atom->x[0];    // atom->x and vest are contiguous blocks
+  const double *v0     = atom->vest[0];
+  const double *cs = sound_speed, *xtw = xt_weight;
+  const double hh    = h[i];
+  const double hinv  = 1.0 / hh;
+  const double gnorm = pair->kernel().sigma() * SPHDI::ipow(hinv, domain->dimension + 1);
   // comoving run: physical sound speeds and the Hubble flow in the signal velocity
   const SPHDI::ComovingFactors &cf = pair->comoving();
   const double cscale = cf.sound_scale, hubble = cf.hubble_flow;
   const double ci = cscale * sound_speed[i];
-  double div = 0.0, cx = 0.0, cy = 0.0, cz = 0.0, vsig = 2.0 * ci, dyt = 0.0;
+  const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
+  const double vxi = v0[3 * i], vyi = v0[3 * i + 1], vzi = v0[3 * i + 2];
+  const int *cj    = cand.index.data();
+  const double *cr = cand.r.data();
+  double div = 0.0, cx = 0.0, cy = 0.0, cz = 0.0, dyt = 0.0;
   const int nc = cand.count;
+  // the pair signal velocities into the candidates' scratch, their maximum after (a
+  // maximum reduced in lanes would not vectorise with every instruction set)
+  double *pair_vsig = cand.work.data();
+#pragma omp simd reduction(+ : div, cx, cy, cz, dyt)
   for (int k = 0; k < nc; k++) {
-    const double r = cand.r[k];
-    if (r * hinv >= Kernel::support || r == 0.0) continue;
-    const int j     = cand.index[k];
-    const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-    const double dvx = vest[i][0] - vest[j][0], dvy = vest[i][1] - vest[j][1],
-                 dvz  = vest[i][2] - vest[j][2];
+    const double r  = cr[k];
+    const double s  = r * hinv;
+    const bool in   = (s < Kernel::support) & (r != 0.0);    // (no branch)
+    const int j     = cj[k];
+    const double dx = xi - x0[3 * j], dy = yi - x0[3 * j + 1], dz = zi - x0[3 * j + 2];
+    const double dvx = vxi - v0[3 * j], dvy = vyi - v0[3 * j + 1], dvz = vzi - v0[3 * j + 2];
     const double dvdr = dvx * dx + dvy * dy + dvz * dz;
-    const double rinv = 1.0 / r;
-    vsig              = std::max(vsig, SPHDI::signal_velocity(ci, cscale * sound_speed[j], beta,
-                                                              (dvdr + hubble * r * r) * rinv));
+    const double rinv = 1.0 / (in ? r : 1.0);
+    const double xtj  = xtw[j];    // (loaded unconditionally: a masked load would branch)
+    const double vs =
+        SPHDI::signal_velocity(ci, cscale * cs[j], beta, (dvdr + hubble * r * r) * rinv);
+    // masked by a factor, not a choice: a choice would move the load of c_j into a
+    // branch, which does not vectorise (vsig >= 2 c_i >= 0 already)
+    const double mask = in ? 1.0 : 0.0;
+    pair_vsig[k]      = mask * vs;
     // the prediction of h: the time derivative of yt, with the kernel's own dW/dr
-    if (predict) dyt += xt_weight[j] * SPHDI::Shape<T>::dw(r * hinv) * rinv * dvdr;
-    if (!need_switch) continue;    // only the time step (and h's rate) asked
-    // xt_j dW/dr / r, with the gradient of the pair style
-    const double g = xt_weight[j] * gnorm * SPHDI::gradient_shape<T, TC92>(r * hinv) * rinv;
-    div += g * dvdr;
-    cx += g * (dvy * dz - dvz * dy);
-    cy += g * (dvz * dx - dvx * dz);
-    cz += g * (dvx * dy - dvy * dx);
+    double wk, dwk;
+    SPHDI::Shape<T>::w_dw(s, wk, dwk);
+    dyt += in ? xtj * dwk * rinv * dvdr : 0.0;
+    if constexpr (SWITCH) {
+      // xt_j dW/dr / r, with the gradient of the pair style
+      const double g = in ? xtj * gnorm * SPHDI::gradient_shape_select<T, TC92>(s) * rinv : 0.0;
+      div += g * dvdr;
+      cx += g * (dvy * dz - dvz * dy);
+      cy += g * (dvz * dx - dvx * dz);
+      cz += g * (dvx * dy - dvy * dx);
+    }
   }
+  double vsig = 2.0 * ci;
+  for (int k = 0; k < nc; k++) vsig = std::max(vsig, pair_vsig[k]);
   divv[i]            = -div / yt[i];
   curlv[i]           = std::sqrt(cx * cx + cy * cy + cz * cz) / yt[i];
   balsara[i]         = need_balsara ? SPHDI::balsara_switch(divv[i], curlv[i], ci, hh) : 1.0;
   signal_velocity[i] = need_vsig ? vsig : 0.0;
-  return gnorm * dyt;
+  return predict ? gnorm * dyt : 0.0;
 }
 
 /* atoms outside the group have no SPH state: zero sums, no signal velocity (fix

@@ -255,8 +255,8 @@ class FixDISPHH : public Fix {
   class ListCandidates;
   SPHDI::SmoothingSolution solve_h(int i, const SolvePass &pass, ListCandidates &source,
                                    SPHDI::Candidates &candidates);
-  template <SPHDI::KernelType T, bool TC92>
-  double velocity_terms(int i, const SPHDI::Candidates &cand);
+  template <SPHDI::KernelType T, bool TC92, bool SWITCH>
+  double velocity_terms(int i, SPHDI::Candidates &cand);
   void check_particle_state();
   void grow_step_arrays();
   void save_state();

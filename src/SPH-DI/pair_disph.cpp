@@ -80,7 +80,8 @@ PairDISPH::PairDISPH(LAMMPS *lmp) :
     Pair(lmp), scheme_{Formulation::DISPH}, kernel_type(KernelType::CUBIC), gradient_tc92(1),
     energy_fixed(0), exponent_contrast(0.0), exponent_resolved(false), gamma(nullptr),
     cut_global(0.0), fix_h(nullptr), integrator(nullptr), comoving_(nullptr), nmax(0), qw(nullptr),
-    rhow(nullptr), hinvw(nullptr), gnormw(nullptr)
+    rhow(nullptr), hinvw(nullptr), gnormw(nullptr), massw(nullptr), alphaw(nullptr),
+    balsaraw(nullptr)
 {
   if (!atom->esph_flag || !atom->rho_flag || !atom->vest_flag)
     error->all(FLERR,
@@ -108,6 +109,9 @@ PairDISPH::~PairDISPH()
   memory->destroy(rhow);
   memory->destroy(hinvw);
   memory->destroy(gnormw);
+  memory->destroy(massw);
+  memory->destroy(alphaw);
+  memory->destroy(balsaraw);
 }
 
 /* per-particle terms for owned and ghost atoms: divisions and powers once per
@@ -120,7 +124,13 @@ void PairDISPH::particle_terms(int nall)
     memory->destroy(rhow);
     memory->destroy(hinvw);
     memory->destroy(gnormw);
+    memory->destroy(massw);
+    memory->destroy(alphaw);
+    memory->destroy(balsaraw);
     memory->create(hinvw, nmax, "pair:disph:hinv");
+    memory->create(massw, nmax, "pair:disph:mass");
+    memory->create(alphaw, nmax, "pair:disph:alpha");
+    memory->create(balsaraw, nmax, "pair:disph:balsara");
     memory->create(gnormw, nmax, "pair:disph:gnorm");
     memory->create(qw, nmax, "pair:disph:q");
     memory->create(rhow, nmax, "pair:disph:rho");
@@ -132,6 +142,7 @@ void PairDISPH::particle_terms(int nall)
   // instantiated twice: for an all-gas run the test is compiled out
   const FixDISPHH::GasTest gas_of = fix_h->gas_test();
   const bool conduct              = conduction_.active();
+  const bool evolving             = viscosity_.evolution != SPHDI::AlphaEvolution::NONE;
   if (conduct && static_cast<int>(cond_u.size()) < nall) {
     cond_u.assign(nmax > nall ? nmax : nall, 0.0);
     cond_p.assign(cond_u.size(), 0.0);
@@ -144,13 +155,20 @@ void PairDISPH::particle_terms(int nall)
 #endif
     for (int i = 0; i < nall; i++) {
       if (!gas(i)) {    // in no pair: no terms
-        hinvw[i] = gnormw[i] = qw[i] = rhow[i] = 0.0;
+        hinvw[i] = gnormw[i] = qw[i] = rhow[i] = massw[i] = alphaw[i] = 0.0;
+        balsaraw[i]                                                   = 1.0;
         if (conduct) cond_u[i] = cond_p[i] = 0.0;
         continue;
       }
       const double m = mass_of(i);
       const double g = gamma[type[i]];
       const double x = fix_h->x_weight[i];
+      massw[i]       = m;
+      // the viscosity coefficient and switch of the pairs: alpha_ij = (alpha_i +
+      // alpha_j)/2 (B_i + B_j)/2 (Viscosity::pair_alpha, to the bit) with the
+      // constant alpha or B = 1 where they do not vary
+      alphaw[i]      = evolving ? fix_h->alpha[i] : viscosity_.alpha;
+      balsaraw[i]    = viscosity_.balsara ? fix_h->balsara[i] : 1.0;
       const double p = scheme_.pressure(y[i], m, esph[i], g);
       hinvw[i]       = 1.0 / h[i];
       gnormw[i]      = kernel_->sigma() * SPHDI::ipow(hinvw[i], dim + 1);
@@ -173,72 +191,106 @@ void PairDISPH::particle_terms(int nall)
    owned-ghost pair on both owners' sides; forces and energy rates go to owned atoms
    only, into fout (3 per atom) and deout (atom->f and desph, or a thread's buffer).
    EVFLAG (energy/virial tally this step) is a template argument, so the loop of the
-   other steps holds no tally. */
+   other steps holds no tally.
+   Per owned atom i three passes: the list entries that are pairs of i are packed
+   (their j and separation; every entry written, the end advanced only for a pair,
+   so no branch to mispredict), the pair terms computed over the packed pairs in a
+   loop without branches (kernel shapes with their pieces selected, the viscosity
+   zero where the pair recedes) that vectorises, i's sums reduced in lanes, and the
+   terms of each j added to it in list order. */
 template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO>
 void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, PairShare &share)
 {
-  double **x            = atom->x;
-  double **vest         = atom->vest;
+  const double *x0      = atom->x[0];    // atom->x and vest are contiguous blocks
+  const double *v0      = atom->vest[0];
   const int nlocal      = atom->nlocal;
   const double *xw      = fix_h->x_weight;
   const double *xtw     = fix_h->xt_weight;
   const double *h       = fix_h->h;
   const double *gradh   = fix_h->grad_h_factor;
-  const double *bswitch = fix_h->balsara;
-  const double *alpha   = fix_h->alpha;    // alpha_i of a time-dependent switch
+  const double *bswitch = balsaraw;    // the pair coefficient's per-particle factors
+  const double *alpha   = alphaw;
   const double *cs      = fix_h->sound_speed;
-  const bool visc       = viscosity_.active();
-  const bool conduct    = conduction_.active();
+  const double *hinv = hinvw, *gnorm = gnormw, *q = qw, *rho = rhow, *mass = massw;
+  const double *cu = cond_u.data(), *cp = cond_p.data();
+  // local copies: their members stay in registers through the pair loop (read
+  // through `this` they would be loads inside a branch, which does not vectorise)
+  const SPHDI::Viscosity viscosity   = viscosity_;
+  const SPHDI::Conduction conduction = conduction_;
+  const SPHDI::Units units           = units_;
+  const bool visc                    = viscosity.active();
+  const bool conduct                 = conduction.active();
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
-  const double pi_scale                   = units_.specific_energy(1.0);
-  const double rate_scale                 = units_.esph_rate_for_fix_sph(1.0);
+  const double pi_scale                   = units.specific_energy(1.0);
+  const double rate_scale                 = units.esph_rate_for_fix_sph(1.0);
   const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
   const SPHDI::ComovingFactors cf         = comoving();
-  const double cond_scale                 = conduction_.comoving_signal_scale(cf);
+  const double cond_scale                 = conduction.comoving_signal_scale(cf);
   bigint interacting                      = 0;
   // fix disph/kdk forces active: a pair with an active particle gives the force and
   // energy rate to its active members only (the owner of a ghost computes its own);
   // the flags of the owned atoms are read once per evaluation (pair_loops)
   const char *only = integrator ? active_flags.data() : nullptr;
+  // the packed pairs of one i: j, the separation, and the pair's force and the
+  // energy rate of j
+  int most = 0;
+  for (int i = ibegin; i < iend; i++) most = std::max(most, neigh.count(i));
+  std::vector<int> pj(most);
+  std::vector<double> pair_data(6 * static_cast<size_t>(most));
+  double *pdx = pair_data.data(), *pdy = pdx + most, *pdz = pdy + most, *prsq = pdz + most;
+  double *pf = prsq + most, *pde = pf + most;
 
   for (int i = ibegin; i < iend; i++) {
     const bool active_i = !only || only[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     const double supp_i = Kernel::support * h[i];
-    const double hinv_i = hinvw[i], gnorm_i = gnormw[i];
-    const double qi = qw[i], Ai = gradh[i], xwi = xw[i], xti = xtw[i];
-    const double mi = mass_of(i);
-    // vest[i] in registers: the stores to f and desph below could alias it otherwise
-    const double vxi = vest[i][0], vyi = vest[i][1], vzi = vest[i][2];
+    const double hinv_i = hinv[i], gnorm_i = gnorm[i];
+    const double qi = q[i], Ai = gradh[i], xwi = xw[i], xti = xtw[i];
+    const double mi = mass[i], rhoi = rho[i], csi = cs[i], alphai = alpha[i], bi = bswitch[i];
+    const double cui = conduct ? cu[i] : 0.0, cpi = conduct ? cp[i] : 0.0;
+    const double vxi = v0[3 * i], vyi = v0[3 * i + 1], vzi = v0[3 * i + 2];
     const int *jlist = neigh.neighbors(i);
     const int jnum   = neigh.count(i);
-    double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
 
+    // the pairs of i: j > i (an owned pair with j < i is seen from j), an active
+    // member, r < max(2h_i, 2h_j)
+    int npair = 0;
     for (int jj = 0; jj < jnum; jj++) {
-      const int j = jlist[jj];
-      if (j < i) continue;    // an owned pair seen from its other member
+      const int j         = jlist[jj];
       const bool active_j = j < nlocal && (!only || only[j]);
-      if (!active_i && !active_j) continue;
-      const double delx   = xi - x[j][0];
-      const double dely   = yi - x[j][1];
-      const double delz   = zi - x[j][2];
+      const double delx   = xi - x0[3 * j];
+      const double dely   = yi - x0[3 * j + 1];
+      const double delz   = zi - x0[3 * j + 2];
       const double rsq    = delx * delx + dely * dely + delz * delz;
       const double supp_j = Kernel::support * h[j];
       const double supp   = supp_i > supp_j ? supp_i : supp_j;
-      if (rsq >= supp * supp || rsq == 0.0) continue;
-      interacting += j < nlocal ? 2 : 1;
+      pj[npair]           = j;
+      pdx[npair]          = delx;
+      pdy[npair]          = dely;
+      pdz[npair]          = delz;
+      prsq[npair]         = rsq;
+      npair += (j >= i) & (active_i | active_j) & (rsq < supp * supp) & (rsq != 0.0);
+    }
 
-      const double r    = std::sqrt(rsq);
-      const double rinv = 1.0 / r;
-      const double gi   = r < supp_i ? gnorm_i * SPHDI::gradient_shape<T, TC92>(r * hinv_i) : 0.0;
-      const double gj = r < supp_j ? gnormw[j] * SPHDI::gradient_shape<T, TC92>(r * hinvw[j]) : 0.0;
+    double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
+#pragma omp simd reduction(+ : fxi, fyi, fzi, dei)
+    for (int k = 0; k < npair; k++) {
+      const int j       = pj[k];
+      const double delx = pdx[k], dely = pdy[k], delz = pdz[k], rsq = prsq[k];
+      const double r      = std::sqrt(rsq);
+      const double rinv   = 1.0 / r;
+      const double supp_j = Kernel::support * h[j];
+      // the masks as factors (a choice would move the loads of j into a branch)
+      const double in_i = r < supp_i ? 1.0 : 0.0, in_j = r < supp_j ? 1.0 : 0.0;
+      const double gi  = in_i * (gnorm_i * SPHDI::gradient_shape_select<T, TC92>(r * hinv_i));
+      const double gj  = in_j * (gnorm[j] * SPHDI::gradient_shape_select<T, TC92>(r * hinv[j]));
       const double cij = qi * (xw[j] - xtw[j] * Ai);
-      const double cji = qw[j] * (xwi - xti * gradh[j]);
+      const double cji = q[j] * (xwi - xti * gradh[j]);
 
-      const double dvx  = vxi - vest[j][0];
-      const double dvy  = vyi - vest[j][1];
-      const double dvz  = vzi - vest[j][2];
+      const double dvx  = vxi - v0[3 * j];
+      const double dvy  = vyi - v0[3 * j + 1];
+      const double dvz  = vzi - v0[3 * j + 2];
       const double dvdr = dvx * delx + dvy * dely + dvz * delz;
 
       double fpair    = -(cij * gi + cji * gj) * rinv;
@@ -249,18 +301,17 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       double dvdr_visc = dvdr;
       if constexpr (COSMO) dvdr_visc += cf.hubble_flow * rsq;
 
-      if (visc && dvdr_visc < 0.0) {
-        const double alpha_ij = viscosity_.pair_alpha(alpha[i], alpha[j], bswitch[i], bswitch[j]);
-        const double mj       = mass_of(j);
-        double ci = cs[i], cj = cs[j];
+      if (visc) {    // Pi_ij = 0 where the pair recedes (dvdr_visc >= 0): adds zeros
+        const double alpha_ij = 0.5 * (alphai + alpha[j]) * 0.5 * (bi + bswitch[j]);
+        double ci = csi, cj = cs[j];
         if constexpr (COSMO) {
           ci *= cf.sound_scale;
           cj *= cf.sound_scale;
         }
         const double pi_ij =
-            pi_scale * viscosity_.pi_ij(ci, cj, dvdr_visc * rinv, rhow[i], rhow[j], alpha_ij);
+            pi_scale * viscosity.pi_ij(ci, cj, dvdr_visc * rinv, rhoi, rho[j], alpha_ij);
         const double gbar = 0.5 * (gi + gj);
-        const double mmpg = mi * mj * pi_ij * gbar * rinv;
+        const double mmpg = mi * mass[j] * pi_ij * gbar * rinv;
         double heat       = 0.5 * mmpg * dvdr_visc;
         if constexpr (COSMO) {
           fpair -= mmpg * cf.viscous_force;
@@ -274,11 +325,10 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       if (conduct) {
         // comoving: the physical signal speed (of the comoving P and rho, and the
         // physical approach speed); the rest of the rate is the fix's 1/a kick
-        double vsig_u = conduction_.signal_speed(cond_p[i], cond_p[j], rhow[i], rhow[j],
-                                                 dvdr_visc * rinv, units_);
+        double vsig_u = conduction.signal_speed(cpi, cp[j], rhoi, rho[j], dvdr_visc * rinv, units);
         if constexpr (COSMO) vsig_u *= cond_scale;
-        const double rate = conduction_.pair_rate(mi, mass_of(j), cond_u[i], cond_u[j], rhow[i],
-                                                  rhow[j], vsig_u, -0.5 * (gi + gj));
+        const double rate =
+            conduction.pair_rate(mi, mass[j], cui, cu[j], rhoi, rho[j], vsig_u, -0.5 * (gi + gj));
         dei_pair += rate;
         dej_pair -= rate;
       }
@@ -287,11 +337,21 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       fyi += dely * fpair;
       fzi += delz * fpair;
       dei += dei_pair;
+      pf[k]  = fpair;
+      pde[k] = dej_pair;
+    }
+
+    for (int k = 0; k < npair; k++) {
+      const int j        = pj[k];
+      const double fpair = pf[k];
+      const double delx = pdx[k], dely = pdy[k], delz = pdz[k];
+      const bool active_j = j < nlocal && (!only || only[j]);
+      interacting += j < nlocal ? 2 : 1;
       if (active_j) {
         fout[3 * j] -= delx * fpair;
         fout[3 * j + 1] -= dely * fpair;
         fout[3 * j + 2] -= delz * fpair;
-        deout[j] += rate_scale * dej_pair;
+        deout[j] += rate_scale * pde[k];
       }
       if constexpr (EVFLAG) {
         // the virial of the pair, half to each owned member (the pair of an owned
@@ -299,11 +359,11 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
         const double half = j < nlocal ? 1.0 : 0.5;
         const double v[6] = {delx * delx, dely * dely, delz * delz,
                              delx * dely, delx * delz, dely * delz};
-        for (int k = 0; k < 6; k++) share.virial[k] += half * fpair * v[k];
+        for (int m = 0; m < 6; m++) share.virial[m] += half * fpair * v[m];
         if (vflag_atom) {    // (a single thread: vatom[j] is shared)
-          for (int k = 0; k < 6; k++) vatom[i][k] += 0.5 * fpair * v[k];
+          for (int m = 0; m < 6; m++) vatom[i][m] += 0.5 * fpair * v[m];
           if (j < nlocal)
-            for (int k = 0; k < 6; k++) vatom[j][k] += 0.5 * fpair * v[k];
+            for (int m = 0; m < 6; m++) vatom[j][m] += 0.5 * fpair * v[m];
         }
       }
     }
@@ -923,7 +983,7 @@ void *PairDISPH::extract(const char *name, int &dim)
 
 double PairDISPH::memory_usage()
 {
-  double bytes = Pair::memory_usage() + 4.0 * nmax * sizeof(double) +
+  double bytes = Pair::memory_usage() + 7.0 * nmax * sizeof(double) +
                  (cond_u.capacity() + cond_p.capacity()) * sizeof(double) + active_flags.capacity();
   for (const auto &buf : thread_rates) bytes += buf.capacity() * sizeof(double);
   return bytes;

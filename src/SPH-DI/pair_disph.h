@@ -87,6 +87,8 @@ class PairDISPH : public Pair {
   double *rhow;                          // mass density
   double *hinvw;                         // 1 / h
   double *gnormw;                        // sigma / h^(D+1): dW/dr = gnorm * dw(r/h)
+  double *massw;                         // mass (rmass or the type's)
+  double *alphaw, *balsaraw;             // alpha_i and B_i of alpha_ij (constants where fixed)
   std::vector<double> cond_u, cond_p;    // u and P for the conduction (when it is on)
   // threads 1.. of the pair loop add their forces and energy rates on owned atoms
   // here (3 + 1 per atom), thread 0 adds them to f and desph; summed after the loop

@@ -6,23 +6,40 @@
 namespace SPHDI {
 
 namespace {
-  // N(h) and dN/dh over the candidates from the constraint sum alone (no y, no n):
-  // the evaluations of the iteration after the first one
+  // the candidates' terms of the sums at 1/h (self excluded): one branch-free pass
+  // (Shape::w_dw), vectorised with the sums reduced in lanes
+  struct RawSums {
+    double n = 0.0, yt = 0.0, dyt = 0.0, y = 0.0, dy = 0.0, inside = 0.0;
+  };
   template <KernelType T>
-  double measure_only(double h, double xt_i, double count_norm, double w0, const Candidates &cand,
-                      double &dmeasure)
+  RawSums candidate_sums(int dim, double hinv, const Candidates &cand, const double *xw)
   {
-    const double hinv = 1.0 / h;
-    const double *r = cand.r.data(), *xt = cand.xt.data();
-    double sum = xt_i * w0, dsum = 0.0;
+    const int *cj    = cand.index.data();
+    const double *cr = cand.r.data(), *cxt = cand.xt.data();
+    const double d = dim;
+    double n = 0.0, yt = 0.0, dyt = 0.0, y = 0.0, dy = 0.0, inside = 0.0;
+#pragma omp simd reduction(+ : n, yt, dyt, y, dy, inside)
     for (int k = 0; k < cand.count; k++) {
-      const double s = r[k] * hinv;
-      if (s >= Kernel::support) continue;
-      sum += xt[k] * Shape<T>::w(s);
-      dsum -= xt[k] * Shape<T>::dw(s) * s;
+      const double s = cr[k] * hinv;
+      double wk, dwk;
+      Shape<T>::w_dw(s, wk, dwk);
+      const double dk = d * wk + s * dwk;    // 0 outside the support, as wk
+      const double x = xw[cj[k]], xt = cxt[k];
+      n += wk;
+      yt += xt * wk;
+      dyt += xt * dk;
+      y += x * wk;
+      dy += x * dk;
+      inside += s < Kernel::support ? 1.0 : 0.0;
     }
-    dmeasure = count_norm * dsum * hinv / xt_i;
-    return count_norm * sum / xt_i;
+    RawSums out;
+    out.n      = n;
+    out.yt     = yt;
+    out.dyt    = dyt;
+    out.y      = y;
+    out.dy     = dy;
+    out.inside = inside;
+    return out;
   }
 }    // namespace
 
@@ -32,29 +49,12 @@ ParticleSums particle_sums(const Kernel &kernel, double h, double x_i, double xt
   const int dim     = kernel.dim();
   const double hinv = 1.0 / h;
   const double w0   = kernel.w(0.0);
-  // self terms (s = 0): dW/dh = -sigma h^-(D+1) D w(0)
-  double sum_n = w0, sum_yt = xt_i * w0, sum_dyt = xt_i * dim * w0;
-  double sum_y = x_i * w0, sum_dy = x_i * dim * w0;
-  double nneigh    = 0.0;
-  const int *cj    = cand.index.data();
-  const double *cr = cand.r.data();
-  const double *xw = weights.x, *xtw = weights.xt;
-  with_kernel_type(kernel.type(), [&](auto kernel_type) {
-    using S = Shape<decltype(kernel_type)::value>;
-    for (int k = 0; k < cand.count; k++) {
-      const double s = cr[k] * hinv;
-      if (s >= Kernel::support) continue;
-      const int j     = cj[k];
-      const double wk = S::w(s);
-      const double dk = dim * wk + s * S::dw(s);
-      sum_n += wk;
-      sum_yt += xtw[j] * wk;
-      sum_dyt += xtw[j] * dk;
-      sum_y += xw[j] * wk;
-      sum_dy += xw[j] * dk;
-      nneigh += 1.0;
-    }
+  const RawSums c   = with_kernel_type(kernel.type(), [&](auto kernel_type) {
+    return candidate_sums<decltype(kernel_type)::value>(dim, hinv, cand, weights.x);
   });
+  // self terms (s = 0): dW/dh = -sigma h^-(D+1) D w(0)
+  const double sum_n = w0 + c.n, sum_yt = xt_i * w0 + c.yt, sum_dyt = xt_i * dim * w0 + c.dyt;
+  const double sum_y = x_i * w0 + c.y, sum_dy = x_i * dim * w0 + c.dy;
   const double wnorm = kernel.sigma() * ipow(hinv, dim);
   const double dnorm = -kernel.sigma() * ipow(hinv, dim + 1);
   ParticleSums out;
@@ -62,7 +62,7 @@ ParticleSums particle_sums(const Kernel &kernel, double h, double x_i, double xt
   out.yt             = wnorm * sum_yt;
   out.y              = wnorm * sum_y;
   out.grad_h_factor  = Scheme::grad_h_factor(dim, h, dnorm * sum_dy, out.yt, dnorm * sum_dyt);
-  out.neighbors      = nneigh;
+  out.neighbors      = c.inside;
   // N = V_D (2h)^D yt / xt_i, dN/dh = V_D 2^D (D h^(D-1) yt + h^D dyt/dh) / xt_i
   const double ball = unit_ball_volume(dim) * ipow(Kernel::support * h, dim);
   out.dmeasure      = ball * (dim * out.yt * hinv + dnorm * sum_dyt) / xt_i;
@@ -77,8 +77,6 @@ SmoothingSolution solve_smoothing_length(const Kernel &kernel, const SmoothingTa
 {
   const int dim     = kernel.dim();
   const double nngb = target.nngb, hmin = target.hmin, hcap = target.hcap;
-  const double count_norm = unit_ball_volume(dim) * ipow(Kernel::support, dim) * kernel.sigma();
-  const double w0         = kernel.w(0.0);
   // the candidates bound the support: while 2h stays inside their radius, sums over
   // them are those over every neighbor, term by term. An iterate beyond it gathers
   // them again up to the largest support allowed; (1 - 1e-9): a few ulps of
@@ -95,20 +93,17 @@ SmoothingSolution solve_smoothing_length(const Kernel &kernel, const SmoothingTa
   cover(hh);
   double lo = hmin, hi = hcap;
   bool hi_valid = false;
-  // the first evaluation is the full set of sums at the starting h, which usually
-  // meets the tolerance already: then nothing else is summed
-  out.sums  = particle_sums(kernel, hh, x_i, xt_i, cand, weights);
-  double dn = out.sums.dmeasure;
-  double f  = out.sums.measure - nngb;
-  int it    = 0;
+  // every evaluation is the full set of sums (one pass over the candidates gives
+  // them all): the last one is the result, nothing is summed again. The first, at
+  // the starting h, usually meets the tolerance already
+  double f        = 0.0;
+  double h_summed = -1.0;    // the h out.sums are at
+  int it          = 0;
   for (; it < target.maxiter; it++) {
-    if (it > 0)
-      f = with_kernel_type(kernel.type(),
-                           [&](auto kernel_type) {
-                             return measure_only<decltype(kernel_type)::value>(hh, xt_i, count_norm,
-                                                                               w0, cand, dn);
-                           }) -
-          nngb;
+    out.sums        = particle_sums(kernel, hh, x_i, xt_i, cand, weights);
+    h_summed        = hh;
+    f               = out.sums.measure - nngb;
+    const double dn = out.sums.dmeasure;
     if (std::fabs(f) <= target.tol * nngb || (f > 0.0 && hh <= hmin)) {    // hmin is a floor
       out.status = std::fabs(f) > target.tol * nngb ? SmoothingStatus::FLOOR
                                                     : SmoothingStatus::CONVERGED;
@@ -136,7 +131,8 @@ SmoothingSolution solve_smoothing_length(const Kernel &kernel, const SmoothingTa
     cover(hh);
   }
   out.evaluations = std::min(it + 1, target.maxiter);
-  if (it > 0) out.sums = particle_sums(kernel, hh, x_i, xt_i, cand, weights);
+  // not converged within maxiter: the sums at the last iterate (not evaluated yet)
+  if (hh != h_summed) out.sums = particle_sums(kernel, hh, x_i, xt_i, cand, weights);
   out.h        = hh;
   out.residual = f;
   // held at the cap or at the floor, h does not depend on the positions: the

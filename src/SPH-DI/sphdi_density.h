@@ -28,9 +28,10 @@ namespace SPHDI {
 
 // the candidate neighbors of one particle: those within `radius` of it (self excluded)
 struct Candidates {
-  std::vector<int> index;    // the caller's index of each candidate (into the weight arrays)
-  std::vector<double> r;     // its distance
-  std::vector<double> xt;    // its constraint weight xt_j (contiguous for the solve's loop)
+  std::vector<int> index;      // the caller's index of each candidate (into the weight arrays)
+  std::vector<double> r;       // its distance
+  std::vector<double> xt;      // its constraint weight xt_j (contiguous for the solve's loop)
+  std::vector<double> work;    // one value per candidate for the caller's own passes
   int count     = 0;
   double radius = 0.0;    // every neighbor closer than this is a candidate
 
@@ -40,6 +41,7 @@ struct Candidates {
     index.resize(n);
     r.resize(n);
     xt.resize(n);
+    work.resize(n);
   }
 };
 

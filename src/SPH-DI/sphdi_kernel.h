@@ -40,7 +40,10 @@ inline double ipow(double x, int n)
 }
 
 // the dimensionless shape w(s) of each kernel and its exact derivative dw/ds,
-// as compile-time types so that hot loops can be instantiated per kernel
+// as compile-time types so that hot loops can be instantiated per kernel.
+// w_dw(s, w, dw) gives both at once without a branch (the pieces are computed and
+// selected, so a loop over many s vectorises): the same values as w(s) and dw(s),
+// to the bit
 template <KernelType T> struct Shape;
 
 template <> struct Shape<KernelType::CUBIC> {
@@ -58,6 +61,16 @@ template <> struct Shape<KernelType::CUBIC> {
     const double t = 2.0 - s;
     return -0.75 * t * t;
   }
+  static void w_dw(double s, double &w, double &dw)
+  {
+    const double t     = 2.0 - s;
+    const double w_in  = 1.0 - 1.5 * s * s + 0.75 * s * s * s;
+    const double dw_in = -3.0 * s + 2.25 * s * s;
+    const double w_out = 0.25 * t * t * t, dw_out = -0.75 * t * t;
+    const bool inner = s < 1.0, outside = s >= 2.0;
+    w  = outside ? 0.0 : (inner ? w_in : w_out);
+    dw = outside ? 0.0 : (inner ? dw_in : dw_out);
+  }
 };
 
 template <> struct Shape<KernelType::WENDLAND_C2> {    // q = s/2
@@ -72,6 +85,13 @@ template <> struct Shape<KernelType::WENDLAND_C2> {    // q = s/2
     if (s >= 2.0) return 0.0;
     const double q = 0.5 * s, t = 1.0 - q;
     return -10.0 * q * t * t * t;
+  }
+  static void w_dw(double s, double &w, double &dw)
+  {
+    const double q = 0.5 * s, t = 1.0 - q, t2 = t * t;
+    const bool outside = s >= 2.0;
+    w                  = outside ? 0.0 : t2 * t2 * (1.0 + 4.0 * q);
+    dw                 = outside ? 0.0 : -10.0 * q * t * t * t;
   }
 };
 
@@ -88,6 +108,13 @@ template <> struct Shape<KernelType::WENDLAND_C4> {    // q = s/2
     const double q = 0.5 * s, t = 1.0 - q, t2 = t * t;
     return -(28.0 / 3.0) * q * t2 * t2 * t * (1.0 + 5.0 * q);
   }
+  static void w_dw(double s, double &w, double &dw)
+  {
+    const double q = 0.5 * s, t = 1.0 - q, t2 = t * t;
+    const bool outside = s >= 2.0;
+    w                  = outside ? 0.0 : t2 * t2 * t2 * (1.0 + 6.0 * q + (35.0 / 3.0) * q * q);
+    dw                 = outside ? 0.0 : -(28.0 / 3.0) * q * t2 * t2 * t * (1.0 + 5.0 * q);
+  }
 };
 
 // the gradient shape used for forces: TC92 holds dw/ds at -1 for s < 2/3
@@ -97,6 +124,15 @@ template <KernelType T, bool TC92> inline double gradient_shape(double s)
     if (s < 2.0 / 3.0) return -1.0;
   }
   return Shape<T>::dw(s);
+}
+
+// the same without a branch (for the vectorised pair loop)
+template <KernelType T, bool TC92> inline double gradient_shape_select(double s)
+{
+  double w, dw;
+  Shape<T>::w_dw(s, w, dw);
+  if constexpr (TC92) return s < 2.0 / 3.0 ? -1.0 : dw;
+  return dw;
 }
 
 // call f.template operator()<T>() with the kernel type as a compile-time value

@@ -156,11 +156,13 @@ struct Viscosity {
   }
 
   // Pi_ij for a pair with w_ij = v_ij . r_ij / r (0 if receding)
+  // zero (of either sign) for a receding pair, w_ij >= 0; without a branch, so
+  // that the pair loop vectorises
   double pi_ij(double ci, double cj, double w_ij, double rho_i, double rho_j, double alpha_ij) const
   {
-    if (w_ij >= 0.0) return 0.0;
-    const double vsig = signal_velocity(ci, cj, beta, w_ij);
-    return -alpha_ij * vsig * w_ij / (rho_i + rho_j);
+    const double approach = w_ij < 0.0 ? w_ij : 0.0;
+    const double vsig     = signal_velocity(ci, cj, beta, w_ij);
+    return -alpha_ij * vsig * approach / (rho_i + rho_j);
   }
 };
 

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <tuple>
+#include <vector>
 
 using SPHDI::Kernel;
 using SPHDI::KernelType;
@@ -61,6 +62,37 @@ TEST_P(KernelTest, DerivativesMatchFiniteDifferences)
   EXPECT_EQ(k.W(2.0 * h, h), 0.0);
   EXPECT_EQ(k.dWdr(2.5 * h, h), 0.0);
   EXPECT_EQ(k.dWdh(2.0 * h, h), 0.0);
+}
+
+// the branch-free shape of the vectorised loops (w and dw/ds at once, the pieces
+// selected) gives the values of the scalar w(s) and dw(s) to the bit, on both
+// sides of every break point (s = 1 of the cubic spline, 2/3 of TC92) and of the
+// support; so do the force gradients with and without TC92
+template <KernelType T> void expect_branch_free_shape_exact()
+{
+  using S = SPHDI::Shape<T>;
+  std::vector<double> s_values;
+  for (double s = 0.0; s < 2.6; s += 0.00137) s_values.push_back(s);
+  for (double b : {2.0 / 3.0, 1.0, 2.0})
+    for (double s = std::nextafter(b, 0.0), k = 0; k < 3; k++, s = std::nextafter(s, 3.0))
+      s_values.push_back(s);
+  for (double s : s_values) {
+    double w = -1.0, dw = -1.0;
+    S::w_dw(s, w, dw);
+    EXPECT_EQ(w, S::w(s)) << Kernel::name(T) << " s = " << s;
+    EXPECT_EQ(dw, S::dw(s)) << Kernel::name(T) << " s = " << s;
+    EXPECT_EQ((SPHDI::gradient_shape_select<T, false>(s)), (SPHDI::gradient_shape<T, false>(s)))
+        << Kernel::name(T) << " s = " << s;
+    EXPECT_EQ((SPHDI::gradient_shape_select<T, true>(s)), (SPHDI::gradient_shape<T, true>(s)))
+        << Kernel::name(T) << " s = " << s;
+  }
+}
+
+TEST(KernelShape, BranchFreeEqualsScalar)
+{
+  expect_branch_free_shape_exact<KernelType::CUBIC>();
+  expect_branch_free_shape_exact<KernelType::WENDLAND_C2>();
+  expect_branch_free_shape_exact<KernelType::WENDLAND_C4>();
 }
 
 INSTANTIATE_TEST_SUITE_P(AllKernels, KernelTest,
