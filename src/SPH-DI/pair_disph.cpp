@@ -219,6 +219,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const SPHDI::Conduction conduction = conduction_;
   const SPHDI::Units units           = units_;
   const bool visc                    = viscosity.active();
+  const double visc_factor           = visc ? 1.0 : 0.0;
   const bool conduct                 = conduction.active();
   // Pi_ij from speeds as a specific energy, and the energy rates (force x velocity)
   // as the desph fix sph integrates (sphdi_units.h)
@@ -237,9 +238,9 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   int most = 0;
   for (int i = ibegin; i < iend; i++) most = std::max(most, neigh.count(i));
   std::vector<int> pj(most);
-  std::vector<double> pair_data(6 * static_cast<size_t>(most));
+  std::vector<double> pair_data(8 * static_cast<size_t>(most));
   double *pdx = pair_data.data(), *pdy = pdx + most, *pdz = pdy + most, *prsq = pdz + most;
-  double *pf = prsq + most, *pde = pf + most;
+  double *pf = prsq + most, *pde = pf + most, *pw = pde + most, *pg = pw + most;
 
   for (int i = ibegin; i < iend; i++) {
     const bool active_i = !only || only[i];
@@ -301,7 +302,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       double dvdr_visc = dvdr;
       if constexpr (COSMO) dvdr_visc += cf.hubble_flow * rsq;
 
-      if (visc) {    // Pi_ij = 0 where the pair recedes (dvdr_visc >= 0): adds zeros
+      {    // Pi_ij = 0 where the pair recedes (dvdr_visc >= 0), and without viscosity
         const double alpha_ij = 0.5 * (alphai + alpha[j]) * 0.5 * (bi + bswitch[j]);
         double ci = csi, cj = cs[j];
         if constexpr (COSMO) {
@@ -311,7 +312,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
         const double pi_ij =
             pi_scale * viscosity.pi_ij(ci, cj, dvdr_visc * rinv, rhoi, rho[j], alpha_ij);
         const double gbar = 0.5 * (gi + gj);
-        const double mmpg = mi * mass[j] * pi_ij * gbar * rinv;
+        const double mmpg = visc_factor * (mi * mass[j] * pi_ij * gbar * rinv);
         double heat       = 0.5 * mmpg * dvdr_visc;
         if constexpr (COSMO) {
           fpair -= mmpg * cf.viscous_force;
@@ -322,23 +323,27 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
         dei_pair += heat;
         dej_pair += heat;
       }
-      if (conduct) {
-        // comoving: the physical signal speed (of the comoving P and rho, and the
-        // physical approach speed); the rest of the rate is the fix's 1/a kick
-        double vsig_u = conduction.signal_speed(cpi, cp[j], rhoi, rho[j], dvdr_visc * rinv, units);
-        if constexpr (COSMO) vsig_u *= cond_scale;
-        const double rate =
-            conduction.pair_rate(mi, mass[j], cui, cu[j], rhoi, rho[j], vsig_u, -0.5 * (gi + gj));
-        dei_pair += rate;
-        dej_pair -= rate;
-      }
-
+      pw[k] = dvdr_visc * rinv;    // what the conduction pass needs
+      pg[k] = -0.5 * (gi + gj);
       fxi += delx * fpair;
       fyi += dely * fpair;
       fzi += delz * fpair;
       dei += dei_pair;
       pf[k]  = fpair;
       pde[k] = dej_pair;
+    }
+    if (conduct) {    // (its arrays exist only when it is on: a pass of its own)
+      for (int k = 0; k < npair; k++) {
+        const int j = pj[k];
+        // comoving: the physical signal speed (of the comoving P and rho, and the
+        // physical approach speed); the rest of the rate is the fix's 1/a kick
+        double vsig_u = conduction.signal_speed(cpi, cp[j], rhoi, rho[j], pw[k], units);
+        if constexpr (COSMO) vsig_u *= cond_scale;
+        const double rate =
+            conduction.pair_rate(mi, mass[j], cui, cu[j], rhoi, rho[j], vsig_u, pg[k]);
+        dei += rate;
+        pde[k] -= rate;
+      }
     }
 
     for (int k = 0; k < npair; k++) {
