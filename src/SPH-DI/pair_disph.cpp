@@ -229,6 +229,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const SPHDI::ComovingFactors cf         = comoving();
   const double cond_scale                 = conduction.comoving_signal_scale(cf);
   bigint interacting                      = 0;
+  double virial_sum[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};    // (in registers, not in share)
   // fix disph/kdk forces active: a pair with an active particle gives the force and
   // energy rate to its active members only (the owner of a ghost computes its own);
   // the flags of the owned atoms are read once per evaluation (pair_loops)
@@ -364,7 +365,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
         const double half = j < nlocal ? 1.0 : 0.5;
         const double v[6] = {delx * delx, dely * dely, delz * delz,
                              delx * dely, delx * delz, dely * delz};
-        for (int m = 0; m < 6; m++) share.virial[m] += half * fpair * v[m];
+        for (int m = 0; m < 6; m++) virial_sum[m] += half * fpair * v[m];
         if (vflag_atom) {    // (a single thread: vatom[j] is shared)
           for (int m = 0; m < 6; m++) vatom[i][m] += 0.5 * fpair * v[m];
           if (j < nlocal)
@@ -380,6 +381,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     deout[i] += rate_scale * dei;
   }
   share.interacting = interacting;
+  for (int m = 0; m < 6; m++) share.virial[m] += virial_sum[m];
 }
 
 /* the threads of the pair loop: comm->nthreads (package omp N), one where the
