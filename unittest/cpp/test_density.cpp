@@ -278,3 +278,37 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
   held.status            = SmoothingStatus::FLOOR;
   EXPECT_EQ(flow_rate_of_log_h(held, NNGB, dyt_dt), 0.0);
 }
+
+// the sums returned are those at the returned h, however the solve ended: converged
+// at the first evaluation or after several, stopped by maxiter between iterates
+// (the last iterate is summed), at the cap or the floor (A then 0)
+TEST(Density, ReturnedSumsAreTheSumsAtTheReturnedH)
+{
+  OffsetSource src = cubic_lattice(1.0, 4.0);
+  std::vector<double> x(src.self() + 1);
+  for (int j = 0; j <= src.self(); j++) x[j] = 1.0 + 0.3 * std::cos(1.3 * j);
+  struct Case {
+    SmoothingTarget target;
+    double start;
+    SmoothingStatus status;
+  };
+  const Case cases[] = {
+      {{NNGB, TOL, 0.0, 1.9, 50}, 0.8, SmoothingStatus::CONVERGED},
+      {{NNGB, 1e-13, 0.0, 1.9, 2}, 0.8, SmoothingStatus::NOT_CONVERGED},
+      {{NNGB, TOL, 0.0, 0.85 * H_ANALYTIC, 50}, 0.5, SmoothingStatus::CAP},
+      {{NNGB, TOL, 1.3 * H_ANALYTIC, 1.9, 50}, 1.0, SmoothingStatus::FLOOR},
+  };
+  for (const Case &c : cases) {
+    const Solve r = solve(CUBIC, c.target, src, c.start, 3.8, x);
+    ASSERT_EQ(r.s.status, c.status);
+    const ParticleSums at_h =
+        particle_sums(CUBIC, r.s.h, x[src.self()], 1.0, r.cand, {x.data(), src.xt.data()});
+    EXPECT_EQ(r.s.sums.y, at_h.y);
+    EXPECT_EQ(r.s.sums.yt, at_h.yt);
+    EXPECT_EQ(r.s.sums.number_density, at_h.number_density);
+    EXPECT_EQ(r.s.sums.neighbors, at_h.neighbors);
+    const bool held = c.status == SmoothingStatus::CAP || c.status == SmoothingStatus::FLOOR;
+    EXPECT_EQ(r.s.sums.grad_h_factor, held ? 0.0 : at_h.grad_h_factor);
+    if (c.status == SmoothingStatus::NOT_CONVERGED) EXPECT_EQ(r.s.evaluations, 2);
+  }
+}
