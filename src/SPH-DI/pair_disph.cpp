@@ -259,8 +259,10 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     // member, r < max(2h_i, 2h_j)
     int npair = 0;
     for (int jj = 0; jj < jnum; jj++) {
-      const int j         = jlist[jj];
-      const bool active_j = j < nlocal && (!only || only[j]);
+      const int j = jlist[jj];
+      // (& rather than &&: owned or ghost is no branch; the test of `only` is the same
+      // for every pair)
+      const bool active_j = (j < nlocal) & (!only || only[j]);
       const double delx   = xi - x0[3 * j];
       const double dely   = yi - x0[3 * j + 1];
       const double delz   = zi - x0[3 * j + 2];
@@ -272,7 +274,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       pdy[npair]          = dely;
       pdz[npair]          = delz;
       prsq[npair]         = rsq;
-      npair += (j >= i) & (active_i | active_j) & (rsq < supp * supp) & (rsq != 0.0);
+      npair += (j >= i) & (active_i | active_j) & (rsq < supp * supp) & (rsq > 0.0);
     }
 
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
