@@ -38,6 +38,13 @@ import sphdi
 from sphdi import analysis, lammps_data, run, scenes, sph
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
+# the accuracy options of pair disph in the Pareto data (scheme, keywords): the
+# viscosity switches, artificial conduction and the energy exponent of DISPH, and
+# SSPH with the switch and conduction
+OPTIONS = (("disph", "switch balsara"), ("disph", "switch mm97"), ("disph", "switch cd10"),
+           ("disph", "conduction 1 price"), ("disph", "conduction 1 velocity"),
+           ("disph", "switch cd10 conduction 1 price"), ("disph", "exponent auto 100"),
+           ("ssph", "switch cd10 conduction 1 price"))
 SECTIONS = ("Pair", "Neigh", "Comm", "Modify", "Output")
 SPLIT = SECTIONS + ("list build", "h solve + sums")
 # fix disph/h's timers of the list build and of the h solve + sums (vector 8, 9)
@@ -426,21 +433,34 @@ run 0 post no""")
                 global_cutoff_candidates_dense=global_cut)
 
 
-def pareto(out, sizes, nngb):
-    """Sod at several resolutions: error against wall time for each scheme."""
+def variants(n, option_sizes):
+    """(scheme, pair disph keywords, label) of the Pareto runs at resolution n: every
+    scheme, and the accuracy options of OPTIONS where n is one of ``option_sizes``."""
+    plain = [(scheme, "", scheme) for scheme in SCHEMES]
+    return plain + ([(scheme, extra, f"{scheme} {extra}") for scheme, extra in OPTIONS] if n in option_sizes else [])
+
+
+def labels(points):
+    """The schemes and options of Pareto points, in the order first run."""
+    return list(dict.fromkeys(p["scheme"] for p in points))
+
+
+def pareto(out, sizes, nngb, option_sizes=()):
+    """Sod at several resolutions: error against wall time for each scheme (and each
+    accuracy option at ``option_sizes``; a point's ``scheme`` is its label)."""
     points = []
     for n_left in sizes:
         scene = tube(n_left)
-        for scheme in SCHEMES:
-            res = run.run(scene, scheme, [0.2], f"{out}/pareto/{n_left}/{scheme.replace('/', '_')}",
-                          options=run.Options(nngb=nngb))
+        for scheme, extra, label in variants(n_left, option_sizes):
+            res = run.run(scene, scheme, [0.2], f"{out}/pareto/{n_left}/{label.replace('/', '_').replace(' ', '_')}",
+                          options=run.Options(nngb=nngb, extra_pair=extra))
             snap = res.snapshots[-1]
             t = snap["time"]
             x = snap["x"]
             sol = analysis.sod_tube_exact(x, t, scene.meta)
             p = run.pressure(snap, scene)
             points.append(dict(
-                scheme=scheme, n_left=n_left, n=scene.n, wall=res.wall, steps=res.steps,
+                scheme=label, n_left=n_left, n=scene.n, wall=res.wall, steps=res.steps,
                 l1_rho=float(np.mean(np.abs(snap["c_rho"] - sol["rho"]))),
                 l1_p=float(np.mean(np.abs(p - sol["p"]))),
                 blip=float(analysis.contact_blip(np.abs(x), p, t, sol, 0.05))))
@@ -451,17 +471,19 @@ SQUARE_GAMMA = 1.4   # the hydrostatic square at the gamma sph/idealgas is hard-
 SQUARE_T = 2.0
 
 
-def square_pareto(out, sizes):
+def square_pareto(out, sizes, option_sizes=()):
     """The 2-D hydrostatic square (rho 4 | 1, P = 2.5, gamma 1.4 so that
     sph/idealgas takes part) at several resolutions, to t = 2: corner loss
-    (1 - corner retention) and L1(P - 2.5) against wall time for each scheme."""
+    (1 - corner retention) and L1(P - 2.5) against wall time for each scheme (and
+    each accuracy option at ``option_sizes``)."""
     points = []
     for n in sizes:
         sq = scenes.square(n=n, dimension=2, gamma=SQUARE_GAMMA)
-        for scheme in SCHEMES:
-            res = run.run(sq, scheme, [SQUARE_T], f"{out}/square/{n}/{scheme.replace('/', '_')}")
+        for scheme, extra, label in variants(n, option_sizes):
+            res = run.run(sq, scheme, [SQUARE_T], f"{out}/square/{n}/{label.replace('/', '_').replace(' ', '_')}",
+                          options=run.Options(extra_pair=extra))
             m = analysis.square_metrics_nd(sq, res.snapshots[0], res.snapshots[-1])
-            points.append(dict(scheme=scheme, n_out=n, n=sq.n, wall=res.wall, steps=res.steps,
+            points.append(dict(scheme=label, n_out=n, n=sq.n, wall=res.wall, steps=res.steps,
                                t=res.snapshots[-1]["time"], corner_loss=1.0 - m["corner_retention"],
                                p_l1=m["p_l1"]))
     return points
@@ -479,14 +501,15 @@ def plots(out, results):
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(PARETO_PANELS), figsize=(5 * len(PARETO_PANELS), 4))
     for ax, (test, key, label, title) in zip(axes, PARETO_PANELS):
-        for scheme in SCHEMES:
+        for scheme in labels(results[test]):
             pts = sorted((p for p in results[test] if p["scheme"] == scheme), key=lambda p: p["wall"])
-            # a corner loss of 0 (all corners kept) is drawn at the floor of the axis
-            ax.loglog([p["wall"] for p in pts], [max(p[key], 1e-3) for p in pts], "o-", label=scheme)
+            # a corner loss of 0 (all corners kept) is drawn at the floor of the axis; the options dashed
+            ax.loglog([p["wall"] for p in pts], [max(p[key], 1e-3) for p in pts],
+                      "o-" if scheme in SCHEMES else "s--", label=scheme, markersize=4 if scheme in SCHEMES else 3)
         ax.set_xlabel("wall time of the run [s]")
         ax.set_ylabel(label)
         ax.set_title(f"{title}: {label} vs cost")
-        ax.legend()
+        ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(f"{out}/pareto.png", dpi=100)
     plt.close(fig)
@@ -542,7 +565,7 @@ def cost_at_equal_error(points, key, reference="disph"):
     its middle resolution, from a log-log interpolation of its own (wall, error)
     points; None where the scheme's errors never get that low."""
     by_scheme = {s: sorted((p for p in points if p["scheme"] == s), key=lambda p: p["wall"])
-                 for s in SCHEMES}
+                 for s in labels(points)}
     ref = by_scheme[reference][len(by_scheme[reference]) // 2]
     target = ref[key]
     out = {}
@@ -564,7 +587,7 @@ def reading(results):
     for test, key, label, title in PARETO_PANELS:
         target, walls = cost_at_equal_error(results[test], key)
         parts = []
-        for scheme in SCHEMES:
+        for scheme in labels(results[test]):
             w = walls[scheme]
             parts.append(f"{scheme} {w:.2f} s" if w is not None else
                          f"{scheme} never reaches it at the resolutions run")
@@ -641,8 +664,10 @@ def main(argv=None):
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
     results["threads"] = thread_table(out, sizes[-1:], repeats, args.steps, args.nngb)
     results["neighbors"] = neighbor_efficiency(out, 200 if args.quick else 600)
-    results["pareto"] = pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64], args.nngb)
-    results["square"] = square_pareto(out, [16, 24, 32] if args.quick else [24, 32, 48, 64])
+    # the accuracy options at the three smallest sizes, in --quick at the middle one only
+    pareto_sizes, square_sizes = ([16, 24, 32], [16, 24, 32]) if args.quick else ([24, 32, 48, 64], [24, 32, 48, 64])
+    results["pareto"] = pareto(out, pareto_sizes, args.nngb, pareto_sizes[1:2] if args.quick else pareto_sizes[:3])
+    results["square"] = square_pareto(out, square_sizes, square_sizes[1:2] if args.quick else square_sizes[:3])
     results["load"] = " ".join(f"{x:.1f}" for x in os.getloadavg())
     with open(f"{out}/results.json", "w") as fh:
         json.dump(results, fh, indent=1)

@@ -9,10 +9,14 @@ Contents
   definition quoted in their reference table) and the KH growth time.
 * Hydrostatic-square shape metrics (the hydrostatic test of Saitoh & Makino 2013).
 * The metrics of the validation tests (:mod:`sphdi.validate`): :func:`sod_metrics`,
-  :func:`kh_amplitudes`, :func:`growth_rate`, :func:`square_metrics_nd`.
+  :func:`kh_amplitudes`, :func:`growth_rate`, :func:`square_metrics_nd`, and the
+  particle-scale break-up of an interface between particle types
+  (:func:`detached_fraction`).
 * The metrics of the stability envelope (:mod:`sphdi.extremes`): a kernel mass
   density the same for every scheme, the conditioning 1/(n dV), binned profiles
-  and their peak, the energy error of a run, nearest-neighbor distances.
+  and their peak, the energy error of a run, nearest-neighbor distances; a radial
+  profile smoothed with the kernel (:func:`smoothed_radial`, the reference of a
+  kernel-density shock radius) and the shock radius in mass (:func:`shocked_radius`).
 * Zel'dovich pancake: errors against the exact solution before the caustic
   (:func:`zeldovich_errors`), shock and central entropy after it (:func:`pancake_shock`).
 * :class:`Snapshot` / :func:`snapshot`: the particles at one time by name, made
@@ -220,6 +224,38 @@ def kh_amplitudes(scene, snapshots):
     return np.array(out)
 
 
+def detached_fraction(data, scene, radius=2.0, threshold=1.0 / 3.0):
+    """Particle-scale break-up of the interfaces between the particle types.
+
+    A particle is *detached* when fewer than ``threshold`` times the count of a
+    uniform phase, V_D ``radius``^D, of its own type lie within ``radius`` s_t
+    of it (s_t = (m_t / rho_t)^(1/D), the spacing of its type in the initial
+    state ``scene``): a drop or a filament about one particle wide inside the
+    other phase (a flat interface leaves about half the count, a line of
+    particles 2 radius).  Returns the number detached over the number of
+    particles in one row along every interface (``scene.meta['y_interfaces']``,
+    the box length along x): 0 for intact interfaces, ~1 when a row's worth of
+    particles has broken off.  ``data``: any form :func:`snapshot` reads.
+    """
+    from scipy.spatial import cKDTree
+
+    s = snapshot(data, scene)
+    dim = scene.dimension
+    lo = np.array([b[0] for b in scene.box[:dim]])
+    size = np.array([b[1] - b[0] for b in scene.box[:dim]])
+    pos = np.mod(s.x[:, :dim] - lo, size)
+    pos[pos >= size] = 0.0
+    expected = sph.ball_volume(dim) * radius**dim
+    detached, row = 0, 0.0
+    for t in np.unique(scene.type):
+        spacing = float(np.median(scene.mass[scene.type == t] / scene.rho[scene.type == t])) ** (1.0 / dim)
+        mine = pos[s.type == t]
+        counts = cKDTree(mine, boxsize=size).query_ball_point(mine, radius * spacing, return_length=True) - 1
+        detached += int(np.count_nonzero(counts < threshold * expected))
+        row += len(scene.meta["y_interfaces"]) * size[0] / spacing ** (dim - 1) * np.prod(size[2:dim])
+    return detached / row
+
+
 def growth_rate(t, M, window):
     """Largest e-folding rate of M over any time interval of length ``window``
     (log-slope between samples), in 1/time."""
@@ -353,6 +389,41 @@ def peak_position(x, y):
         if curvature < 0:
             return float(x[k] + 0.5 * (y0 - y2) / curvature * (x[k + 1] - x[k]))
     return float(x[k])
+
+
+def smoothed_radial(profile, centres, h, dimension, points=32):
+    """A radial profile smoothed with the cubic spline, as a kernel sum sees it.
+
+    Returns (f * W_h)(r_c) = integral f(|x|) W(|x - x_c|, h_c) d^D x at the
+    points x_c = (r_c, 0, ...) of ``centres`` with the smoothing lengths ``h``
+    (one per centre): ``profile`` maps radii to values.  Midpoint quadrature on
+    ``points``^D cells of the kernel's support cube, weights normalised to 1.
+    The kernel density of :func:`kernel_density` of a perfect particle
+    realisation of f tends to this; a discontinuity comes out as a ramp of
+    width ~4h whose peak sits behind the jump.
+    """
+    g = (np.arange(points) + 0.5) / points * 4.0 - 2.0
+    y = np.stack(np.meshgrid(*[g] * dimension, indexing="ij"), axis=-1).reshape(-1, dimension)
+    s = np.linalg.norm(y, axis=1)
+    y, w = y[s < 2.0], sph.cubic_w(s[s < 2.0])
+    w /= w.sum()
+    values = np.empty(len(centres))
+    for k, (rc, hc) in enumerate(zip(centres, h)):
+        x = hc * y
+        x[:, 0] += rc
+        values[k] = np.sum(w * profile(np.linalg.norm(x, axis=1)))
+    return values
+
+
+def shocked_radius(u, mass, u_post, rho_ambient, dimension):
+    """The radius of a ball of ambient density holding the mass of the particles
+    with u > u_post / 2: for a blast into uniform gas at rest, where every
+    particle behind the shock is at least as hot as the post-shock gas, the
+    shock's position in mass.  A shock smoothed over a few h is counted at the
+    middle of its rise in u, not at a kernel-smoothed peak, so the estimate
+    does not shift with h."""
+    shocked = np.sum(np.broadcast_to(mass, np.shape(u))[np.asarray(u) > 0.5 * u_post])
+    return float((shocked / (sph.ball_volume(dimension) * rho_ambient)) ** (1.0 / dimension))
 
 
 def energy_error(thermo):

@@ -163,7 +163,21 @@ def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None,
     rho2 = (scene.gamma + 1) / (scene.gamma - 1)
     internal_max = float(np.max(snap["c_rho"]) / rho2)
     err = R_sim / R - 1.0
-    numbers = dict(radius_error=err, l1_rho=l1, peak_rho=float(rho_b.max() / rho2), internal_rho_max=internal_max,
+    # the same estimator applied to the exact profile smoothed with the cubic spline at the particles' h
+    # (the kernel density's view of a perfect solution): its peak R_smooth sits behind R by ~h
+    _, h_b = analysis.binned(r, snap["c_st[1]"], edges)
+    smooth = analysis.smoothed_radial(lambda x: sedov.profile(x, t, dimension=dimension, gamma=scene.gamma)["rho"],
+                                      rc, h_b, dimension)
+    R_smooth = analysis.peak_position(rc, smooth)
+    l1_smooth = float(np.sum(np.abs(rho_b[inside] - smooth[inside])) / np.sum(smooth[inside]))
+    # the shock's position in mass: the ambient ball holding the particles hotter than half the post-shock u
+    post = sedov.profile(np.array([R * (1.0 - 1e-9)]), t, dimension=dimension, gamma=scene.gamma)
+    u_post = float(post["p"][0] / ((scene.gamma - 1.0) * post["rho"][0]))
+    R_mass = analysis.shocked_radius(snap["c_e"] / scene.mass[0], scene.mass[0], u_post, scene.meta["rho"], dimension)
+    numbers = dict(radius_error=err, radius_error_smoothed=R_sim / R_smooth - 1.0, estimator_bias=R_smooth / R - 1.0,
+                   radius_error_mass=R_mass / R - 1.0,
+                   l1_rho=l1, l1_rho_smoothed=l1_smooth, peak_rho=float(rho_b.max() / rho2),
+                   internal_rho_max=internal_max,
                    conditioning=analysis.conditioning(snap, scene),
                    conditioning_t0=analysis.conditioning(case.snapshots[0], scene),
                    energy_error=analysis.energy_error(case.thermo))

@@ -29,6 +29,8 @@ W4 = {"kernel": "wendland4", "nngb": 100}
 # the time-dependent switches with conduction, and cd10 from alpha_i = 0
 QUIET = (("disph", "switch mm97 conduction 1 price"), ("disph", "switch cd10 conduction 1 price"),
          ("disph", "switch cd10 start 0"))
+# fix disph/kdk with individual time steps and the wake-up limiter
+KDK = {"integrator": "bins 8 limiter 2"}
 # (formulation, pair disph keywords) of each study, per option set
 OPTIONS = {
     "accuracy": {
@@ -55,18 +57,32 @@ OPTIONS = {
                              ("disph", "switch cd10 start 0 conduction 1 price"), ("ssph", "switch cd10 start 0"),
                              ("disph", "switch mm97 alpha_min 0 start 0 balsara yes"),
                              ("disph", "switch cd10 start 0", W4), ("ssph", "switch cd10 start 0", W4))},
+    # the strong-shock paths of DISPH against SSPH (Sedov at n = 16 .. 48), and every
+    # viscosity and conduction option at the equal-mass contacts of both ratios
+    "paths": {"sedov": (("ssph", ""), ("ssph", "conduction 1 price"), ("disph", "exponent auto 100"),
+                        ("disph", "exponent auto 100 conduction 1 price"), ("disph", "", KDK),
+                        ("disph", "conduction 1 price", KDK), ("disph", "exponent auto 100", KDK)),
+              "contact": tuple((scheme, extra) for scheme in ("disph", "ssph") for extra in (
+                  "switch none", "switch balsara", "switch mm97", "switch cd10", "conduction 1 price",
+                  "conduction 1 velocity", "switch balsara conduction 1 price", "switch mm97 conduction 1 price",
+                  "switch cd10 conduction 1 price", "switch cd10 conduction 1 velocity")),
+              "kh": SWITCHES + (("disph", "conduction 1 price"), ("disph", "switch cd10 conduction 1 price"),
+                                ("ssph", "switch none"), ("ssph", "switch cd10 conduction 1 price"))},
 }
 DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},
-             "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64}}
+             "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64},
+             "paths": {"sedov": 32, "contact": 48, "kh": 32}}
 # the contacts of each set: (density ratio, resolution as a fraction of n), and their end
-CONTACTS = {"accuracy": (((10, 1), (100, 2)), 1.0), "switches": (((10, 1),), 0.5)}
+CONTACTS = {"accuracy": (((10, 1), (100, 2)), 1.0), "switches": (((10, 1),), 0.5), "paths": (((10, 1), (100, 2)), 1.0)}
 
 
 def _label(scheme, extra, overrides=None):
-    """The table's name of a case; ``overrides`` of run.Options (kernel, nngb) shown
-    as kernel/nngb."""
-    kernel = f" {overrides['kernel']}/{overrides['nngb']}" if overrides else ""
-    return f"{scheme}{kernel} {extra}".strip()
+    """The table's name of a case; ``overrides`` of run.Options shown as
+    kernel/nngb and, for fix disph/kdk, as kdk(its keywords)."""
+    overrides = overrides or {}
+    kernel = f" {overrides['kernel']}/{overrides['nngb']}" if "kernel" in overrides else ""
+    kdk = f" kdk({overrides['integrator']})" if "integrator" in overrides else ""
+    return f"{scheme}{kernel} {extra}{kdk}".replace("  ", " ").strip()
 
 
 def _g(value):
@@ -74,23 +90,37 @@ def _g(value):
 
 
 def sedov(n, out, option_set, cases):
-    """3-D Sedov blast (doc/stability.md's scene at n particles per unit length)."""
-    from . import extremes
-    rows = _extremes_rows(cases, lambda scheme, extra: extremes.sedov_case(3, n, scheme, extra, out),
-                          ("radius_error", "l1_rho", "internal_rho_max", "energy_error"))
-    head = ["option", "survives", "R/R_exact - 1", "L1(rho)", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
+    """3-D Sedov blast (doc/stability.md's scene at n particles per unit length).
+    The radius is the peak of the binned kernel density, against the exact R and
+    against R_smooth, the peak of the exact profile smoothed with the same kernel
+    at the particles' h (:func:`sphdi.analysis.smoothed_radial`)."""
+    from . import extremes, run
+
+    def case(scheme, extra, overrides=None):
+        options = run.Options(**overrides) if overrides else None
+        return extremes.sedov_case(3, n, scheme, extra, out, options=options)
+
+    rows = _extremes_rows(cases, case, ("radius_error", "radius_error_smoothed", "estimator_bias",
+                                        "radius_error_mass", "l1_rho",
+                                        "l1_rho_smoothed", "internal_rho_max", "energy_error"))
+    head = ["option", "survives", "R/R_exact - 1", "R/R_smooth - 1", "R_smooth/R_exact - 1", "R_mass/R_exact - 1",
+            "L1(rho)",
+            "L1(rho) vs smoothed", "max rho/rho2", "dE/E", "steps", "wall [s]", "failure"]
     return head, rows
 
 
 def _extremes_rows(cases, run, keys):
-    """One row per (scheme, keywords) of ``cases``: ``run(scheme, keywords)`` gives the
-    record of :mod:`sphdi.extremes`; the row has its fields ``keys``."""
+    """One row per (scheme, keywords[, run.Options fields]) of ``cases``:
+    ``run(scheme, keywords[, fields])`` gives the record of :mod:`sphdi.extremes`;
+    the row has its fields ``keys``."""
     rows = []
-    for scheme, extra in cases:
-        rec = run(scheme, extra)
+    for scheme, extra, *overrides in cases:
+        rec = run(scheme, extra, *overrides) if overrides else run(scheme, extra)
         failed = rec.outcome == "failed"
-        rows.append([_label(scheme, extra), "no" if failed else "yes"] + [_g(getattr(rec, k)) for k in keys]
+        rows.append([_label(scheme, extra, *overrides), "no" if failed else "yes"]
+                    + [_g(getattr(rec, k)) for k in keys]
                     + [str(rec.steps), f"{rec.wall:.0f}", rec.why[:90] if failed else ""])
+        print("| " + " | ".join(rows[-1]) + " |", file=sys.stderr, flush=True)    # progress
     return rows
 
 
@@ -140,20 +170,26 @@ def sod(n, out, option_set, cases):
 
 
 def kh(n, out, option_set, cases):
-    """The sharp 4:1 Kelvin-Helmholtz test in 2-D (glass), to 2 tau_KH."""
-    from . import validate
+    """The sharp 4:1 Kelvin-Helmholtz test in 2-D (glass), to 2 tau_KH: the mode's
+    growth and the particle-scale break-up of the interfaces (particles detached
+    per interface row, :func:`sphdi.analysis.detached_fraction`)."""
+    from . import analysis, validate
 
     def run(scheme, options, where):
         return validate.kh({"2d": (n,)}, schemes=(scheme,), out=where, t_end_tau=2.0, every_tau=0.1,
                            options=options, log=lambda *a: None)[0]
 
     def row(rec):
+        if rec.failed:
+            return ["failed: " + rec.failed[:80]] + [""] * 8
         rate = rec.growth_rate_measured
+        detached = [_g(analysis.detached_fraction(rec.maps[k], rec.scene)) for k in (0, 1, 2)]
         return [_g(rec.M0), _g(rec.growth_1tau), _g(rec.growth_2tau),
-                _g(rate / rec.growth_rate_linear if rate else None), _g(rec.energy_error), f"{rec.wall or 0:.0f}"]
+                _g(rate / rec.growth_rate_linear if rate else None)] + detached + [_g(rec.energy_error),
+                                                                                  f"{rec.wall or 0:.0f}"]
 
-    head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "energy error",
-            "wall [s]"]
+    head = ["option", "M(0)", "M(1 tau)/M(0)", "M(2 tau)/M(0)", "max growth rate / linear", "detached t=0",
+            "detached 1 tau", "detached 2 tau", "energy error", "wall [s]"]
     return head, _validation_rows(cases, out, run, row)
 
 

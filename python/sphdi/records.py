@@ -118,7 +118,11 @@ class Envelope:
 class Sedov(Envelope):
     KIND: ClassVar[str] = "sedov"
     radius_error: float = measured("R_sim/R-1")
+    radius_error_smoothed: float = measured("R_sim/R_smooth-1")
+    estimator_bias: float = measured("R_smooth/R-1")
+    radius_error_mass: float = measured("R_mass/R-1")
     l1_rho: float = measured("L1(rho)")
+    l1_rho_smoothed: float = measured("L1(rho) vs smoothed")
     peak_rho: float = measured("peak rho/rho2")
     internal_rho_max: float = measured("max internal rho/rho2")
     conditioning: float = measured("max 1/(n dV)")

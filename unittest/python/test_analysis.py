@@ -226,3 +226,57 @@ def test_energy_error_and_change_of_a_thermo_series():
     assert analysis.energy_change({"etotal": np.array([-4.0, -3.0])}) == 0.25
     assert np.isnan(analysis.energy_change({"etotal": np.array([1.0])}))
     assert np.isnan(analysis.energy_change({})) and np.isnan(analysis.energy_error({}))
+
+
+def test_smoothed_radial_is_the_kernel_convolution():
+    """smoothed_radial: the cubic-spline convolution of a radial profile.  A ball
+    of radius 0.15 seen from its centre with h = 0.1 holds the kernel's mass
+    inside 0.15 (the 1-D radial integral); deep inside and far outside the
+    ball the value is 1 and 0.  Applied to the exact 3-D Sedov density, the peak
+    of the smoothed profile sits about one smoothing length behind the shock (the
+    bias of a density-peak radius), at every h."""
+    from sphdi import sph
+    from sphdi.exact import sedov
+
+    r = np.linspace(0.0, 0.2, 20001)
+    kernel = 4.0 * np.pi * r**2 * sph.cubic_sigma(3) / 0.1**3 * sph.cubic_w(r / 0.1)
+    inside = np.trapezoid(kernel * (r < 0.15), r)
+    ball = analysis.smoothed_radial(lambda x: (x < 0.15).astype(float), np.array([0.0, 0.6, 1.0]),
+                                    np.array([0.1, 0.02, 0.02]), 3)
+    assert ball[0] == pytest.approx(inside, abs=2e-3) and 0.9 < inside < 0.99
+    assert ball[1] == 0.0 and ball[2] == 0.0
+    assert analysis.smoothed_radial(lambda x: (x < 0.5).astype(float), np.array([0.2]), np.array([0.05]),
+                                    2)[0] == pytest.approx(1.0)
+    t = float(sedov.shock_time(0.3))
+    centres = np.linspace(0.285, 0.305, 201)
+    for h in (0.004, 0.002):
+        rho = analysis.smoothed_radial(lambda x: sedov.profile(x, t)["rho"], centres, np.full(len(centres), h), 3)
+        shift = (centres[np.argmax(rho)] - 0.3) / h
+        assert -1.4 < shift < -0.8
+
+
+def test_shocked_radius_of_a_hot_ball():
+    """shocked_radius: the ambient ball holding the mass hotter than u_post / 2;
+    a cubic lattice (spacing 1/40) hot inside r = 0.3 gives 0.3 to a tenth of a
+    spacing, and the cold particles ahead do not count."""
+    g = (np.arange(40) + 0.5) / 40 - 0.5
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    r = np.linalg.norm(x, axis=1)
+    u = np.where(r < 0.3, 2.0 + 10.0 * (0.3 - r), 1e-6)
+    mass = 1.0 / len(x)
+    assert analysis.shocked_radius(u, mass, 2.0, 1.0, 3) == pytest.approx(0.3, abs=0.1 / 40)
+    assert analysis.shocked_radius(u, mass, 1e3, 1.0, 3) == 0.0
+
+
+def test_detached_fraction_counts_particles_inside_the_other_phase():
+    """detached_fraction: no particle of the sharp 4:1 KH layers on square lattices
+    is detached (a flat interface keeps about half the own-phase neighbors); ten
+    dense particles moved far apart into the sparse layer are ten detached, out of
+    one row of both phases along the two interfaces (2 (32 + 64))."""
+    scene = scenes.kelvin_helmholtz("seed", n=32, dimension=2, lattice_kind="cubic")
+    data = dict(x=scene.x.copy(), v=scene.v, rho=scene.rho, u=scene.u, type=scene.type, mass=scene.mass)
+    assert analysis.detached_fraction(data, scene) == 0.0
+    moved = np.flatnonzero(scene.type == 1)[::97][:10]
+    data["x"][moved, 0] = 0.1 * np.arange(10) + 0.01
+    data["x"][moved, 1] = 0.1
+    assert analysis.detached_fraction(data, scene) == pytest.approx(10 / (2 * (32 + 64)))
