@@ -110,11 +110,17 @@ def test_sedov_2d_shock_radius(out, scheme, extra):
 def test_sedov_3d_shock_radius(out):
     """DISPH with the energy exponent chosen from the scene (exponent auto 100, the
     strong-shock path of doc/stability.md: k = 0.21 here), 32000 particles (SSPH
-    gives the same radius to ~1 %, see doc/stability.md)."""
+    gives the same radius to ~1 %, see doc/stability.md).  The density peak sits
+    about a smoothing length behind the exact radius (R_smooth, the peak of the
+    exact profile smoothed with the kernel at the particles' h, is 3-4 % short at
+    this size); against R_smooth the shock is within 1.5 %."""
     rec = extremes.sedov_case(3, 32, "disph", "exponent auto 100", out)
     print(rec)
     no_nan(rec)
     assert abs(rec.radius_error) < 0.05
+    assert abs(rec.radius_error_smoothed) < 0.015
+    assert -0.05 < rec.estimator_bias < -0.02
+    assert rec.l1_rho_smoothed < 0.1
     assert rec.internal_rho_max < 3.0
 
 
