@@ -67,8 +67,9 @@ OPTIONS = {
                   "conduction 1 velocity", "switch balsara conduction 1 price", "switch mm97 conduction 1 price",
                   "switch cd10 conduction 1 price", "switch cd10 conduction 1 velocity")),
               "kh": SWITCHES + (("disph", "switch cd10 start 0"), ("disph", "conduction 1 price"),
-                                ("disph", "switch cd10 start 0 conduction 1 price"), ("disph", "switch cd10 start 0", W4),
-                                ("ssph", "switch balsara"), ("ssph", "switch cd10 start 0"))},
+                                ("disph", "switch cd10 start 0 conduction 1 price"),
+                                ("disph", "switch cd10 start 0", W4), ("ssph", "switch balsara"),
+                                ("ssph", "switch cd10 start 0"))},
 }
 DEFAULT_N = {"accuracy": {"sedov": 32, "contact": 48, "sod": 48, "kh": 32, "mcnally": 64},
              "switches": {"sedov": 32, "contact": 32, "sod": 32, "kh": 32, "noh": 48, "square": 32, "mcnally": 64},
