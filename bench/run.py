@@ -664,10 +664,10 @@ def main(argv=None):
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
     results["threads"] = thread_table(out, sizes[-1:], repeats, args.steps, args.nngb)
     results["neighbors"] = neighbor_efficiency(out, 200 if args.quick else 600)
-    # the accuracy options at the three smallest sizes, in --quick at the middle one only
+    # the accuracy options at every size, in --quick at the middle one only
     pareto_sizes, square_sizes = ([16, 24, 32], [16, 24, 32]) if args.quick else ([24, 32, 48, 64], [24, 32, 48, 64])
-    results["pareto"] = pareto(out, pareto_sizes, args.nngb, pareto_sizes[1:2] if args.quick else pareto_sizes[:3])
-    results["square"] = square_pareto(out, square_sizes, square_sizes[1:2] if args.quick else square_sizes[:3])
+    results["pareto"] = pareto(out, pareto_sizes, args.nngb, pareto_sizes[1:2] if args.quick else pareto_sizes)
+    results["square"] = square_pareto(out, square_sizes, square_sizes[1:2] if args.quick else square_sizes)
     results["load"] = " ".join(f"{x:.1f}" for x in os.getloadavg())
     with open(f"{out}/results.json", "w") as fh:
         json.dump(results, fh, indent=1)
