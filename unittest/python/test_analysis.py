@@ -234,7 +234,8 @@ def test_smoothed_radial_is_the_kernel_convolution():
     inside 0.15 (the 1-D radial integral); deep inside and far outside the
     ball the value is 1 and 0.  Applied to the exact 3-D Sedov density, the peak
     of the smoothed profile sits about one smoothing length behind the shock (the
-    bias of a density-peak radius), at every h."""
+    bias of a density-peak radius) for h much smaller than the shell (h/R 0.013
+    and 0.007: the shift scales with h)."""
     from sphdi import sph
     from sphdi.exact import sedov
 
