@@ -1,6 +1,6 @@
 """What the accuracy options of pair disph buy, measured on small cases.
 
-    python -m sphdi.options_study {sedov,noh,contact,sod,kh,mcnally,square} [--set accuracy|switches]
+    python -m sphdi.options_study {sedov,noh,contact,sod,kh,mcnally,square} [--set accuracy|switches|paths]
                                   [--out out/options] [--n N] [--only LABEL ...]
 
 Each study runs its cases through the drivers of :mod:`sphdi.extremes` (3-D Sedov
@@ -13,10 +13,15 @@ doc/stability.md, "Strong shocks and contacts: the options measured";
 doc/validation.md, "Artificial conduction") and the set *switches* (the viscosity
 switches none, balsara, mm97, cd10, their sub-keywords and conduction;
 doc/validation.md, "Viscosity switches" and "McNally et al. (2012) with every
-viscosity option").  A case is (formulation, pair disph keywords) or, for the
-validate studies, (formulation, keywords, run.Options fields such as kernel and
-nngb).  Each run is a few seconds to ~2 min, except McNally at n = 256 (~100k
-particles, ~7 min per option on a free core).
+viscosity option"), and the set *paths* (the strong-shock paths of DISPH against
+SSPH in the 3-D Sedov blast, also with fix disph/kdk; every switch and conduction
+option at the equal-mass contacts of 10:1 and 100:1; the sharp 4:1 KH with its
+particle-scale break-up; doc/stability.md, "The shock radius, measured without the
+kernel's bias" and "Equal-mass contacts", doc/validation.md, "Sharp 4:1
+Kelvin-Helmholtz with every option").  A case is (formulation, pair disph
+keywords) or (formulation, keywords, run.Options fields such as kernel and nngb,
+or integrator for fix disph/kdk).  Each run is a few seconds to ~3 min, except
+McNally at n = 256 (~100k particles, ~7 min per option on a free core).
 """
 import argparse
 import json
