@@ -30,6 +30,7 @@
 #include "fix_disph_h.h"
 #include "force.h"
 #include "group.h"
+#include "kspace.h"
 #include "memory.h"
 #include "modify.h"
 #include "output.h"
@@ -78,9 +79,10 @@ void FixDISPHKDK::register_callbacks()
 
 FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
     Fix(lmp, narg, arg), cfl(0.3), accel_eta(0.0), dtmax_user(0.0), has_tend(false), tend(0.0),
-    max_bin(0), levels(2), active_forces(false), fix_h(nullptr), softening(nullptr), t0(0.0),
-    dt_max(0.0), now(0), next(0), started(false), landing(false), stopped_run(false), updates(0.0),
-    substeps(0.0), wakeups(0.0), too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
+    max_bin(0), levels(2), limiter_pass(PUSH), active_forces(false), kspace_sync(false),
+    fix_h(nullptr), softening(nullptr), t0(0.0), dt_max(0.0), now(0), next(0), started(false),
+    landing(false), stopped_run(false), updates(0.0), substeps(0.0), wakeups(0.0),
+    too_deep_run(0.0), deepest(0), state(nullptr), callbacks(false)
 {
   grow_arrays(atom->nmax);
 
@@ -99,6 +101,7 @@ FixDISPHKDK::FixDISPHKDK(LAMMPS *lmp, int narg, char **arg, Derived) :
   dynamic_group_allow = 0;
   maxexchange         = NSTATE;
   comm_forward        = 1;
+  comm_reverse        = 1;
 }
 
 FixDISPHKDK::~FixDISPHKDK()
@@ -142,6 +145,14 @@ bool FixDISPHKDK::parse_keyword(const std::string &kw, const char *val, bool wit
         error->all(FLERR, "Fix {}: limiter must be an integer >= 0 (bins) or no, got {}", style,
                    val);
     }
+  } else if (kw == "limitpass") {
+    if (strcmp(val, "push") != 0 && strcmp(val, "gather") != 0)
+      error->all(FLERR, "Fix {}: limitpass must be push or gather, got {}", style, val);
+    limiter_pass = strcmp(val, "push") == 0 ? PUSH : GATHER;
+  } else if (kw == "kspace") {
+    if (strcmp(val, "substep") != 0 && strcmp(val, "sync") != 0)
+      error->all(FLERR, "Fix {}: kspace must be substep or sync, got {}", style, val);
+    kspace_sync = strcmp(val, "sync") == 0;
   } else if (kw == "forces") {
     if (strcmp(val, "all") != 0 && strcmp(val, "active") != 0)
       error->all(FLERR, "Fix {}: forces must be all or active, got {}", style, val);
@@ -201,16 +212,34 @@ int FixDISPHKDK::maxsize_restart()
   return NSTATE + 1;
 }
 
-// the bins of the ghost atoms, for the limiter
+// the limiter's bins of the ghost atoms
 int FixDISPHKDK::pack_forward_comm(int n, int *list, double *buf, int, int *)
 {
-  for (int k = 0; k < n; k++) buf[k] = state[list[k]][BIN];
+  for (int k = 0; k < n; k++) buf[k] = limited[list[k]];
   return n;
 }
 
 void FixDISPHKDK::unpack_forward_comm(int n, int first, double *buf)
 {
-  for (int k = 0; k < n; k++) state[first + k][BIN] = buf[k];
+  for (int k = 0; k < n; k++) limited[first + k] = static_cast<int>(buf[k]);
+}
+
+// the bounds pushed to ghost atoms, to their owners (the largest of them)
+int FixDISPHKDK::pack_reverse_comm(int n, int first, double *buf)
+{
+  for (int k = 0; k < n; k++) buf[k] = limited[first + k];
+  return n;
+}
+
+void FixDISPHKDK::unpack_reverse_comm(int n, int *list, double *buf)
+{
+  for (int k = 0; k < n; k++) {
+    const int i    = list[k];
+    const int need = static_cast<int>(buf[k]);
+    if (need <= limited[i]) continue;
+    limited[i] = need;    // (a ghost that passes it on to its owner in a later swap)
+    if (i < atom->nlocal && need - levels > 0) to_push.push_back(i);
+  }
 }
 
 double FixDISPHKDK::memory_usage()
@@ -247,6 +276,13 @@ void FixDISPHKDK::init()
     auto *soft = static_cast<double **>(force->pair->extract("softening", dim));
     if (soft && dim == 2) softening = soft;
   }
+  if (kspace_sync && !force->kspace)
+    error->all(FLERR, "Fix {}: kspace sync needs a kspace style", style);
+  if (kspace_sync && force->kspace->compute_flag)
+    error->all(FLERR,
+               "Fix {}: kspace sync computes the kspace force itself at the full "
+               "synchronisations: add kspace_modify compute no",
+               style);
   if (accel_eta > 0.0 && !softening)
     error->all(FLERR,
                "Fix {}: keyword accel needs a gravity pair style with a softening length "
@@ -286,6 +322,7 @@ void FixDISPHKDK::setup(int)
   if (now == 0) {    // a full synchronisation: every particle starts a step
     for (int i = 0; i < atom->nlocal; i++)
       state[i][KICKED] = state[i][END] = state[i][BEGIN] = state[i][BIN] = 0.0;
+    if (kspace_sync) long_range_force();
     schedule();
     return;
   }
@@ -310,10 +347,12 @@ double FixDISPHKDK::wanted_step(int i) const
     if (c < FixDISPHH::NO_COURANT_LIMIT) dt = c;
   }
   if (softening && accel_eta > 0.0) {
-    double **f = atom->f;
-    const double fmag =
-        force->ftm2v * std::sqrt(f[i][0] * f[i][0] + f[i][1] * f[i][1] + f[i][2] * f[i][2]);
-    const double eps = softening[atom->type[i]][atom->type[i]];
+    // the whole force: with kspace sync plus the kspace force of the last full
+    // synchronisation
+    double fi[3];
+    for (int k = 0; k < 3; k++) fi[k] = atom->f[i][k] + (kspace_sync ? state[i][FLONG + k] : 0.0);
+    const double fmag = force->ftm2v * std::sqrt(fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2]);
+    const double eps  = softening[atom->type[i]][atom->type[i]];
     if (fmag > 0.0 && eps > 0.0)
       dt = std::min(dt, accel_eta * std::sqrt(eps * acceleration_scale() * mass(i) / fmag));
   }
@@ -410,41 +449,70 @@ void FixDISPHKDK::schedule()
 }
 
 /* Saitoh & Makino (2009): no particle's step more than 2^levels times that of a
-   neighbor (r < max(2h_i, 2h_j)). A particle synchronised now takes the smaller step
-   at once; one in the middle of its step is woken: its step ends at the first tick
-   on the grid of the smaller one (it is kicked there with the force of that time).
-   Repeated until no bin changes (a change may move a neighbor's bound). */
+   neighbor (r < max(2h_i, 2h_j)): k_i >= max_j k_j - levels, applied until no bin
+   changes (a raised bin may bound the neighbors of its own neighbors). The bins
+   this gives are the smallest that satisfy the rule for every pair (the bounds only
+   raise bins), found by pushing or by gathering (limitpass). Then a particle
+   synchronised now takes the smaller step at once; one in the middle of its step is
+   woken: its step ends at the first tick on the grid of the smaller one (it is
+   kicked there with the force of that time). */
 void FixDISPHKDK::limit_neighbors()
+{
+  const int nlocal = atom->nlocal;
+  const int nall   = nlocal + atom->nghost;
+  limited.assign(nall, 0);
+  for (int i = 0; i < nlocal; i++)
+    if ((atom->mask[i] & groupbit) && fix_h->is_gas(i))
+      limited[i] = static_cast<int>(state[i][BIN]);
+  comm->forward_comm(this, 1);
+  if (limiter_pass == PUSH)
+    limit_by_pushing();
+  else
+    limit_by_gathering();
+
+  const double n     = static_cast<double>(now);
+  double woken_local = 0.0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(atom->mask[i] & groupbit) || !fix_h->is_gas(i)) continue;
+    const int need = limited[i];
+    if (state[i][BIN] >= need) continue;
+    state[i][BIN] = need;
+    if (state[i][BEGIN] == n)    // its step begins now
+      state[i][END] = static_cast<double>(now + TimeBins::ticks(need));
+    else {
+      wake(i, need);
+      woken_local += 1.0;
+    }
+  }
+  double woken;
+  MPI_Allreduce(&woken_local, &woken, 1, MPI_DOUBLE, MPI_SUM, world);
+  wakeups += woken;
+}
+
+/* every gas particle takes the largest bound of its neighbors, the bins are sent
+   to the ghosts, until no bin changes: a pass over all pairs and a forward
+   communication per round (the reference of limit_by_pushing) */
+void FixDISPHKDK::limit_by_gathering()
 {
   const SPHDI::SupportNeighborList &list = fix_h->support_neighbors();
   double **x                             = atom->x;
   const double *h                        = fix_h->h;
   const int nlocal                       = atom->nlocal;
-  const double n                         = static_cast<double>(now);
-  double woken_local                     = 0.0;
   for (int pass = 0;; pass++) {
-    comm->forward_comm(this, 1);
     double changed = 0.0;
     for (int i = 0; i < nlocal; i++) {
       if (!(atom->mask[i] & groupbit) || !fix_h->is_gas(i)) continue;
       const int *jlist = list.neighbors(i);
       const int jnum   = list.count(i);
-      double nb_max    = 0.0;
+      int nb_max       = 0;
       for (int jj = 0; jj < jnum; jj++) {
         const int j     = jlist[jj];
         const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
         const double reach = SPHDI::Kernel::support * std::max(h[i], h[j]);
-        if (dx * dx + dy * dy + dz * dz < reach * reach) nb_max = std::max(nb_max, state[j][BIN]);
+        if (dx * dx + dy * dy + dz * dz < reach * reach) nb_max = std::max(nb_max, limited[j]);
       }
-      const int need = static_cast<int>(nb_max) - levels;
-      if (state[i][BIN] >= need) continue;
-      state[i][BIN] = need;
-      if (state[i][BEGIN] == n)    // its step begins now
-        state[i][END] = static_cast<double>(now + TimeBins::ticks(need));
-      else {
-        wake(i, need);
-        woken_local += 1.0;
-      }
+      if (limited[i] >= nb_max - levels) continue;
+      limited[i] = nb_max - levels;
       changed += 1.0;
     }
     double any;
@@ -452,10 +520,87 @@ void FixDISPHKDK::limit_neighbors()
     if (any == 0.0) break;
     if (pass > 2 * TimeBins::MAX_BIN)
       error->all(FLERR, "Fix {}: the limiter did not settle at step {}", style, update->ntimestep);
+    comm->forward_comm(this, 1);
   }
-  double woken;
-  MPI_Allreduce(&woken_local, &woken, 1, MPI_DOUBLE, MPI_SUM, world);
-  wakeups += woken;
+}
+
+/* only a particle deeper than `levels` bins can bound a neighbor: each such owned
+   particle raises its neighbors (owned and ghost) to its bin - levels, a raised
+   owned particle pushes in turn; the bounds of the ghosts go to their owners
+   (reverse communication, the largest), who push on, until no bound is left. The
+   work follows the deep particles and their neighbors, not all pairs */
+void FixDISPHKDK::limit_by_pushing()
+{
+  const SPHDI::SupportNeighborList &list = fix_h->support_neighbors();
+  double **x                             = atom->x;
+  const double *h                        = fix_h->h;
+  const int nlocal                       = atom->nlocal;
+  to_push.clear();
+  for (int i = 0; i < nlocal; i++)
+    if ((atom->mask[i] & groupbit) && fix_h->is_gas(i) && limited[i] - levels > 0)
+      to_push.push_back(i);
+  for (int round = 0;; round++) {
+    double ghosts_raised = 0.0;
+    while (!to_push.empty()) {
+      const int j = to_push.back();
+      to_push.pop_back();
+      const int bound  = limited[j] - levels;
+      const int *ilist = list.neighbors(j);
+      const int inum   = list.count(j);
+      for (int ii = 0; ii < inum; ii++) {
+        const int i = ilist[ii];
+        if (limited[i] >= bound) continue;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double reach = SPHDI::Kernel::support * std::max(h[i], h[j]);
+        if (dx * dx + dy * dy + dz * dz >= reach * reach) continue;
+        limited[i] = bound;
+        if (i >= nlocal)
+          ghosts_raised += 1.0;
+        else if (bound - levels > 0)
+          to_push.push_back(i);
+      }
+    }
+    double any;
+    MPI_Allreduce(&ghosts_raised, &any, 1, MPI_DOUBLE, MPI_SUM, world);
+    if (any == 0.0) break;
+    if (round > 2 * TimeBins::MAX_BIN)
+      error->all(FLERR, "Fix {}: the limiter did not settle at step {}", style, update->ntimestep);
+    comm->reverse_comm(this, 1);    // raises owners, to_push gets those to push on
+  }
+}
+
+/* kspace sync: the kspace force at the present positions into f_long (the forces
+   of f are kept as they are), with its energy for the thermo output of the step */
+void FixDISPHKDK::long_range_force()
+{
+  const int nlocal = atom->nlocal;
+  double **f       = atom->f;
+  std::vector<double> kept(3 * static_cast<size_t>(nlocal));
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      kept[3 * i + k] = f[i][k];
+      f[i][k]         = 0.0;
+    }
+  force->kspace->compute(1, 0);
+  for (int i = 0; i < nlocal; i++)
+    for (int k = 0; k < 3; k++) {
+      state[i][FLONG + k] = f[i][k];
+      f[i][k]             = kept[3 * i + k];
+    }
+}
+
+/* kspace sync: every particle's velocity kicked with the long-range force over the
+   ticks lo .. hi (at a full synchronisation, where every v is the end-of-step one) */
+void FixDISPHKDK::long_range_kick(IntTime lo, IntTime hi)
+{
+  double **v         = atom->v;
+  const double k     = kick(lo, hi) * force->ftm2v;
+  const double scale = velocity_scale(hi == TICKS ? TICKS : 0);
+  for (int i = 0; i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const double minv = 1.0 / mass(i);
+    for (int d = 0; d < 3; d++) v[i][d] += k * minv * state[i][FLONG + d] / scale;
+  }
 }
 
 /* particle i, in the middle of its step, ends it at the first tick after now on
@@ -488,6 +633,9 @@ double FixDISPHKDK::kick(IntTime lo, IntTime hi)
 
 void FixDISPHKDK::initial_integrate(int)
 {
+  // kspace sync: the first half of the long-range kick, over the first half of the
+  // largest step (before the particles' own first kicks, which read w from v)
+  if (kspace_sync && now == 0) long_range_kick(0, TICKS / 2);
   double **x          = atom->x;
   double **v          = atom->v;
   double **f          = atom->f;
@@ -501,6 +649,7 @@ void FixDISPHKDK::initial_integrate(int)
   const double s_now  = velocity_scale(now);
   const double inv_s  = 1.0 / velocity_scale(next);
   const double n      = static_cast<double>(now);
+  const double kl     = kspace_sync ? kick(TICKS / 2, next) * ftm2v : 0.0;
   for (int i = 0; i < atom->nlocal; i++) {
     if (!(mask[i] & groupbit)) continue;
     double *st        = state[i];
@@ -519,11 +668,12 @@ void FixDISPHKDK::initial_integrate(int)
       }
       st[KICKED] = static_cast<double>(mid);
     }
-    // drifted, and predicted at the next tick for the forces there
+    // drifted, and predicted at the next tick for the forces there (with kspace
+    // sync also the kspace force, kicked to the middle of the largest step)
     const double kp = kick(static_cast<IntTime>(st[KICKED]), next) * ftm2v;
     for (int k = 0; k < 3; k++) {
       x[i][k] += st[W + k] * drift;
-      v[i][k] = (st[W + k] + kp * minv * st[F + k]) * inv_s;
+      v[i][k] = (st[W + k] + kp * minv * st[F + k] + kl * minv * st[FLONG + k]) * inv_s;
       if (gas) vest[i][k] = v[i][k];
     }
     if (gas) esph[i] = st[EKICK] + kp * st[DESPH];
@@ -559,6 +709,12 @@ void FixDISPHKDK::final_integrate()
     }
     st[KICKED] = nx;
     active += 1.0;
+  }
+  // kspace sync: the long-range force of the end of the largest step and its second
+  // half kick (every particle is at the end of its step there)
+  if (kspace_sync && next == TICKS) {
+    long_range_force();
+    long_range_kick(TICKS / 2, TICKS);
   }
   double total;
   MPI_Allreduce(&active, &total, 1, MPI_DOUBLE, MPI_SUM, world);

@@ -58,6 +58,8 @@ class FixDISPHKDK : public Fix {
   int maxsize_restart() override;
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
   double memory_usage() override;
 
   // the per-atom state (columns of the per-atom array; the first four are the
@@ -78,7 +80,8 @@ class FixDISPHKDK : public Fix {
     EKICK,
     SUMS,
     NSUMS  = 6,
-    NSTATE = SUMS + NSUMS
+    FLONG  = SUMS + NSUMS,    // kspace sync: the kspace force of the last full synchronisation
+    NSTATE = FLONG + 3
   };
   // forces, energy rates and SPH sums for the active particles only (keyword forces
   // active, with bins > 0): pair disph and fix disph/h ask is_active for owned atoms
@@ -143,9 +146,15 @@ class FixDISPHKDK : public Fix {
   double dtmax_user;    // largest dt_max (0: none)
   bool has_tend;        // the run ends at tend (the end of a derived style)
   double tend;
-  int max_bin;           // the deepest bin (0: one step for all)
-  int levels;            // the limiter: neighbors within this many bins (-1: no limiter)
+  int max_bin;    // the deepest bin (0: one step for all)
+  int levels;     // the limiter: neighbors within this many bins (-1: no limiter)
+  // how the limiter finds its bounds: the particles that can bound a neighbor push
+  // their bound to their neighbors (PUSH), or every particle gathers the bins of its
+  // neighbors, repeated until none changes (GATHER, the reference); the same bins
+  enum LimiterPass { PUSH, GATHER };
+  LimiterPass limiter_pass;
   bool active_forces;    // forces for the active particles only
+  bool kspace_sync;      // the kspace force computed here at the full synchronisations only
 
   FixDISPHH *fix_h;      // the gas's fix disph/h (nullptr: no gas, no CFL limit)
   double **softening;    // of the gravity pair style (nullptr: none)
@@ -166,12 +175,21 @@ class FixDISPHKDK : public Fix {
   double **state;                       // per atom, NSTATE columns
   std::vector<double> wanted;           // dt each synchronised particle wants
   bool callbacks;                       // the atom callbacks are registered
+  // the limiter's bins of owned and ghost atoms (at least the bin of each), and the
+  // owned atoms whose bound is still to be pushed to their neighbors
+  std::vector<int> limited;
+  std::vector<int> to_push;
+  // kspace sync: the kspace force at the present positions (state FLONG)
+  void long_range_force();
+  void long_range_kick(IntTime lo, IntTime hi);
 
   void start_state();
   void schedule();
   void choose_full_step();
   double wanted_step(int i) const;
   void limit_neighbors();
+  void limit_by_gathering();
+  void limit_by_pushing();
   void wake(int i, int k);
   void set_dt(double dt);
   void thermo_at_end();

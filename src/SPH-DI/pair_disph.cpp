@@ -244,7 +244,8 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   double *pf = prsq + most, *pde = pf + most, *pw = pde + most, *pg = pw + most;
 
   for (int i = ibegin; i < iend; i++) {
-    const bool active_i = !only || only[i];
+    // an inactive row is skipped: its pairs with active atoms are taken from their rows
+    if (only && !only[i]) continue;
     const double xi = x0[3 * i], yi = x0[3 * i + 1], zi = x0[3 * i + 2];
     const double supp_i = Kernel::support * h[i];
     const double hinv_i = hinv[i], gnorm_i = gnorm[i];
@@ -255,8 +256,8 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     const int *jlist = neigh.neighbors(i);
     const int jnum   = neigh.count(i);
 
-    // the pairs of i: j > i (an owned pair with j < i is seen from j), an active
-    // member, r < max(2h_i, 2h_j)
+    // the pairs of i (an active atom): j > i, or j < i inactive (an owned pair with an
+    // active j < i is seen from j), r < max(2h_i, 2h_j)
     int npair = 0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
@@ -274,7 +275,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       pdy[npair]          = dely;
       pdz[npair]          = delz;
       prsq[npair]         = rsq;
-      npair += (j >= i) & (active_i | active_j) & (rsq < supp * supp) & (rsq > 0.0);
+      npair += ((j >= i) | !active_j) & (rsq < supp * supp) & (rsq > 0.0);
     }
 
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;
@@ -376,7 +377,6 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       }
     }
     if (!std::isfinite(fxi + fyi + fzi + dei) && share.bad_atom < 0) share.bad_atom = i;
-    if (!active_i) continue;
     fout[3 * i] += fxi;
     fout[3 * i + 1] += fyi;
     fout[3 * i + 2] += fzi;
