@@ -10,14 +10,17 @@ tables report medians and ratios to sph/idealgas measured in the same repeat.
 Writes out/bench/results.json, out/bench/results.md and PNG plots.
 
 --compare REV_A REV_B times the cost rows of pair disph with two builds of SPH-DI
-(each commit's plugin built in its own directory; "." is this tree), the two
-interleaved within each repeat, so that a speed-up is a measured ratio.
+(each commit's plugin built in its own directory, its input written by its own
+sphdi.run; "." is this tree), the two interleaved within each repeat, so that a
+speed-up is a measured ratio.
 
 --threads times pair disph on 1 rank with 1 and 2 OpenMP threads (OMP_NUM_THREADS,
 LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
 
 --footprint [REV ...] measures the memory and the set-up time of the user's run on
-1 rank at the sizes of --sizes with each build (default: this tree), interleaved:
+1 rank at the sizes of --sizes with each build (default: this tree) and each
+scheme of --footprint-schemes (default disph; sph/idealgas and read_data, the
+atoms read with no pair style, give the floor LAMMPS sets), interleaved:
 the peak resident set of the process (its slope over N is the memory per
 particle) and the wall time outside LAMMPS' run loops (per 100k particles, also
 as a slope), with fix disph/h's part of the set-up (the first list build and h
@@ -59,6 +62,21 @@ class Variant:
     name: str
     executable: str = None      # None: this environment's lmp (with this tree's plugin)
     env: dict = None
+    python: str = None          # its python/ directory (None: this tree's sphdi)
+
+    def input_script(self, scene, scheme, times, options):
+        """The input of the user's run of ``scene`` by this build's own
+        :func:`sphdi.run.input_script` (the run layer is part of the build)."""
+        if self.python is None:
+            return run.input_script(scene, scheme, times, "scene.data", options)
+        import pickle
+
+        code = ("import pickle, sys\nfrom sphdi import run\nscene, scheme, times, options = "
+                "pickle.load(sys.stdin.buffer)\n"
+                "sys.stdout.write(run.input_script(scene, scheme, times, 'scene.data', options))\n")
+        return subprocess.run([sys.executable, "-c", code], input=pickle.dumps((scene, scheme, times, options)),
+                              capture_output=True, check=True, env=dict(os.environ, PYTHONPATH=self.python),
+                              ).stdout.decode()
 
 
 def this_tree():
@@ -93,7 +111,8 @@ def build_commit(rev, out):
     _plugin.preload_mpi()    # the wheel's lmp needs the MPI library on LD_LIBRARY_PATH
     env = dict(os.environ, LAMMPS_PLUGIN_PATH=build,
                LAMMPS_POTENTIALS=os.path.join(tree, "potentials"))
-    return Variant(f"{rev} ({sha})", os.path.join(os.path.dirname(lammps.__file__), "lmp"), env)
+    return Variant(f"{rev} ({sha})", os.path.join(os.path.dirname(lammps.__file__), "lmp"), env,
+                   os.path.join(tree, "python"))
 
 
 def bench_options(scene, scheme, nngb, steps):
@@ -160,7 +179,7 @@ def time_run(scene, scheme, workdir, nngb, steps, nprocs=1, variant=None, thread
         lammps_data.write_data(data, scene)
     times, options = bench_options(scene, scheme, nngb, steps)
     # every run in a fresh process: no state carried between instances
-    run.run_script(run.input_script(scene, scheme, times, "scene.data", options), workdir, "in.bench",
+    run.run_script(variant.input_script(scene, scheme, times, options), workdir, "in.bench",
                    nprocs=nprocs, executable=variant.executable, env=variant.env).check(workdir)
     with open(os.path.join(workdir, "log.lammps")) as fh:
         loop, cpu, split, builds, iterations = parse_timing(fh.read(), steps)
@@ -281,8 +300,12 @@ def footprint_run(scene, scheme, workdir, nngb, steps, variant):
     if not os.path.exists(data):
         lammps_data.write_data(data, scene)
     times, options = bench_options(scene, scheme, nngb, steps)
+    if scheme == BARE:   # the atoms read and set up, no pair style
+        script = run.header(scene, "scene.data") + "run 0\n"
+    else:
+        script = variant.input_script(scene, scheme, times, options)
     with open(os.path.join(workdir, "in.footprint"), "w") as fh:
-        fh.write(run.input_script(scene, scheme, times, "scene.data", options))
+        fh.write(script)
     for name in os.listdir(workdir):
         if name.startswith("dump."):
             os.remove(os.path.join(workdir, name))
@@ -299,35 +322,48 @@ def footprint_run(scene, scheme, workdir, nngb, steps, variant):
     loop = sum(float(m[1]) for m in re.finditer(r"Loop time of ([0-9.eE+-]+)", log))
     memory = max(float(m[1]) for m in re.finditer(
         r"Per MPI rank memory allocation \(min/avg/max\) = \S+ \| \S+ \| (\S+) Mbytes", log))
-    row0 = next(line.split() for line in log.splitlines() if line.split()[:1] == ["0"])
+    timers = [0.0, 0.0]   # fix disph/h's set-up timers in the first thermo row (pair disph)
+    if scheme in ("disph", "ssph"):
+        timers = [float(w) for w in next(line.split() for line in log.splitlines()
+                                         if line.split()[:1] == ["0"])[-2:]]
     return dict(rss_kb=usage.ru_maxrss, wall=wall, loop=loop, lammps_mb=memory,
                 natoms=int(re.search(r"with (\d+) atoms", log)[1]),
                 nghost=float(re.search(r"Nghost:\s+(\S+)", log)[1]),
-                setup_list=float(row0[-2]), setup_solve=float(row0[-1]))
+                setup_list=timers[0], setup_solve=timers[1])
 
 
-def footprint(out, revs, sizes, repeats, steps, nngb):
-    """Memory and set-up time of the user's disph run on 1 rank at each size of
-    ``sizes`` with each build of ``revs`` (runs interleaved); per build the slopes
-    over N between the smallest and the largest size: resident set per particle
-    (kB) and wall time outside the run loops per 100k particles (s)."""
+# the footprint of LAMMPS alone: read_data and a run 0 of the atoms, no pair style
+BARE = "read_data"
+
+
+def footprint(out, revs, sizes, repeats, steps, nngb, schemes=("disph",)):
+    """Memory and set-up time of the user's run of each of ``schemes`` (SCHEMES,
+    or BARE) on 1 rank at each size of ``sizes`` with each build of ``revs``
+    (runs interleaved); per build and scheme the slopes over N between the
+    smallest and the largest size: resident set per particle (kB) and wall time
+    outside the run loops per 100k particles (s)."""
     variants = [this_tree() if rev == "." else build_commit(rev, out) for rev in revs]
-    samples = {(k, n): [] for k in range(len(variants)) for n in sizes}
+    cases = [(k, scheme) for k in range(len(variants)) for scheme in schemes]
+    samples = {(case, n): [] for case in cases for n in sizes}
     for _ in range(repeats):
         for n_left in sizes:
             scene = tube(n_left)
-            for k, variant in enumerate(variants):
-                samples[k, n_left].append(footprint_run(scene, "disph", f"{out}/footprint/{k}/{n_left}",
-                                                        nngb, steps, variant))
+            for case in cases:
+                k, scheme = case
+                samples[case, n_left].append(footprint_run(
+                    scene, scheme, f"{out}/footprint/{k}/{scheme.replace('/', '_')}/{n_left}", nngb, steps,
+                    variants[k]))
     builds = []
-    for k, variant in enumerate(variants):
-        rows = [{key: statistics.median(x[key] for x in samples[k, n]) for key in samples[k, n][0]}
+    for case in cases:
+        k, scheme = case
+        variant = variants[k]
+        rows = [{key: statistics.median(x[key] for x in samples[case, n]) for key in samples[case, n][0]}
                 for n in sizes]
         for r in rows:
             r["outside"] = r["wall"] - r["loop"]
         a, b = rows[0], rows[-1]
         dn = b["natoms"] - a["natoms"]
-        builds.append(dict(name=variant.name, rows=rows,
+        builds.append(dict(name=variant.name, scheme=scheme, rows=rows,
                            kb_per_particle=(b["rss_kb"] - a["rss_kb"]) / dn,
                            setup_per_100k=(b["outside"] - a["outside"]) / dn * 1e5,
                            plugin_setup_per_100k=(b["setup_list"] + b["setup_solve"]) / b["natoms"] * 1e5))
@@ -335,24 +371,25 @@ def footprint(out, revs, sizes, repeats, steps, nngb):
 
 
 def footprint_markdown(builds, load):
-    lines = ["## Memory and set-up time (1 rank, the user's disph run)", "",
-             f"Per build and N: peak resident set of the process, LAMMPS' own count of its "
+    lines = ["## Memory and set-up time (1 rank, the user's run)", "",
+             f"Per build, scheme ({BARE}: the atoms read and a run 0 without a pair style) and N: "
+             f"peak resident set of the process, LAMMPS' own count of its "
              f"memory, ghosts per atom, wall time of the process outside LAMMPS' run loops "
              f"(reading the data, the set-ups, the snapshots written between runs, the start of "
              f"the process) and fix disph/h's part of the first set-up (list build + h solve); "
-             f"per build the slopes over N: kB per particle and seconds per 100k particles "
-             f"(medians of the repeats, builds interleaved); load average at the end {load}.", "",
-             "| build | N | peak RSS MB | LAMMPS MB | ghosts/atom | outside the loop s | "
-             "fix disph/h set-up s |", "|---|---|---|---|---|---|---|"]
+             f"per build and scheme the slopes over N: kB per particle and seconds per 100k particles "
+             f"(medians of the repeats, builds and schemes interleaved); load average at the end {load}.", "",
+             "| build | scheme | N | peak RSS MB | LAMMPS MB | ghosts/atom | outside the loop s | "
+             "fix disph/h set-up s |", "|---|---|---|---|---|---|---|---|"]
     for b in builds:
         for r in b["rows"]:
-            lines.append(f"| {b['name']} | {r['natoms']:.0f} | {r['rss_kb'] / 1024:.1f} | "
+            lines.append(f"| {b['name']} | {b['scheme']} | {r['natoms']:.0f} | {r['rss_kb'] / 1024:.1f} | "
                          f"{r['lammps_mb']:.1f} | {r['nghost'] / r['natoms']:.2f} | {r['outside']:.2f} | "
                          f"{r['setup_list']:.3f} + {r['setup_solve']:.3f} |")
-    lines += ["", "| build | kB per particle | outside the loop, s per 100k | fix disph/h set-up, "
-              "s per 100k |", "|---|---|---|---|"]
+    lines += ["", "| build | scheme | kB per particle | outside the loop, s per 100k | fix disph/h set-up, "
+              "s per 100k |", "|---|---|---|---|---|"]
     for b in builds:
-        lines.append(f"| {b['name']} | {b['kb_per_particle']:.2f} | {b['setup_per_100k']:.2f} | "
+        lines.append(f"| {b['name']} | {b['scheme']} | {b['kb_per_particle']:.2f} | {b['setup_per_100k']:.2f} | "
                      f"{b['plugin_setup_per_100k']:.2f} |")
     return "\n".join(lines) + "\n"
 
@@ -642,6 +679,9 @@ def main(argv=None):
     ap.add_argument("--footprint", nargs="*", metavar="REV",
                     help="only the memory and set-up rows, with the builds of these git revisions "
                          "('.' = this tree, the default); writes OUT/footprint.json and footprint.md")
+    ap.add_argument("--footprint-schemes", nargs="+", default=["disph"], choices=SCHEMES + (BARE,),
+                    help="the schemes of --footprint (default disph; read_data: LAMMPS reading the atoms "
+                         "and a run 0 without a pair style)")
     ap.add_argument("--sizes", type=int, nargs="+", help="n_left of the glass tubes (default 24 48 192)")
     args = ap.parse_args(argv)
     out = args.out
@@ -651,7 +691,8 @@ def main(argv=None):
     repeats = 1 if args.quick else args.repeats
     if args.footprint is not None:
         return write_mode(out, "footprint", footprint(out, args.footprint or ["."], sizes, repeats,
-                                                      args.steps, args.nngb), footprint_markdown)
+                                                      args.steps, args.nngb, args.footprint_schemes),
+                          footprint_markdown)
     if args.threads:
         return write_mode(out, "threads", thread_table(out, sizes, repeats, args.steps, args.nngb),
                           thread_markdown)

@@ -466,10 +466,11 @@ def _launch(scene, script, workdir, nprocs, timeout, times, cache):
     lines = (log + "\n" + (process.error or "") + "\n" + process.output).splitlines()
     errors = [line.strip() for line in lines if line.lstrip().startswith("ERROR")]
     warnings = sorted({line.strip() for line in log.splitlines() if line.lstrip().startswith("WARNING")})
+    names = ("dump.0", "dump.1") if times is None else (run.initial_dump(workdir),)
     snapshots = [lammps_data.read_dump(os.path.join(workdir, name))[0]
-                 for name in ("dump.0", "dump.1") if os.path.exists(os.path.join(workdir, name))]
+                 for name in names if os.path.exists(os.path.join(workdir, name))]
     if times is not None:  # a run that stopped early has the snapshots it wrote
-        snapshots = snapshots[:1] + run.snapshots_at(workdir, times, strict=False)
+        snapshots += run.snapshots_at(workdir, times, strict=False)
     n_outputs = 1 if times is None else len(times)
     thermo = run.parse_thermo(log)
     steps = int(thermo["step"][-1]) if thermo else 0

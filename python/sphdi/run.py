@@ -157,7 +157,26 @@ def idealgas_cutoffs(scene, nngb):
     return cut
 
 
-def _header(scene, data_file, gravity=None):
+def idealgas_timestep(scene, options):
+    """The fixed step of a pair sph/idealgas run: the CFL number of ``options`` on
+    the smallest kernel cutoff with the largest sound speed."""
+    c = np.sqrt(scene.gamma * (scene.gamma - 1) * scene.u).max()
+    return options.cfl * min(idealgas_cutoffs(scene, neighbor_number(scene, options)).values()) / (3.0 * c)
+
+
+def steps_to(t_end, dt):
+    """The number of steps of the fixed length ``dt`` after which the time, as
+    LAMMPS sums it (step count times dt), first reaches ``t_end`` (to 1e-12)."""
+    threshold = t_end * (1 - 1e-12)
+    n = max(1, math.ceil(threshold / dt))
+    while (n - 1) * dt >= threshold and n > 1:
+        n -= 1
+    while n * dt < threshold:
+        n += 1
+    return n
+
+
+def header(scene, data_file, gravity=None):
     bnd = " ".join("p" if p else "f" for p in scene.periodic)
     # the charge of grav/long's kspace solver (pair grav/long sets it from the mass)
     style = "sph" if gravity is None else "hybrid sph charge"
@@ -190,7 +209,7 @@ def gamma_coeffs(gammas, substyle=""):
 
 def _scheme_block(scene, scheme, options, t_end=None):
     """Pair, fixes and time step of ``scheme``; fix disph/dt ends the run at
-    ``t_end`` (sph/idealgas: fix halt, written by :func:`input_script`)."""
+    ``t_end`` (sph/idealgas: the step count of :func:`input_script`)."""
     neighbors = neighbor_number(scene, options)
     if scheme in ("disph", "ssph"):
         alpha, beta = options.viscosity
@@ -231,10 +250,7 @@ neighbor {_num(0.25 * h0)} bin
                 H = 0.5 * (cut[i] + cut[j])
                 lines.append(f"pair_coeff {i} {j} sph/rhosum {_num(H)}")
                 lines.append(f"pair_coeff {i} {j} sph/idealgas {_num(options.idealgas_alpha)} {_num(H)}")
-        # fixed step: CFL on the smallest cutoff with the largest sound speed
-        c = np.sqrt(scene.gamma * (scene.gamma - 1) * scene.u).max()
-        dt = options.cfl * min(cut.values()) / (3.0 * c)
-        lines += ["fix integrate all sph", f"timestep {_num(dt)}",
+        lines += ["fix integrate all sph", f"timestep {_num(idealgas_timestep(scene, options))}",
                   f"neighbor {_num(0.1 * min(cut.values()))} " + ("multi" if len(types) > 1 else "bin")]
         return "\n".join(lines) + "\n"
     raise ValueError(f"unknown scheme {scheme!r}; expected one of {SCHEMES}")
@@ -244,7 +260,7 @@ def input_script(scene, scheme, times, data_file="scene.data", options=None):
     """The LAMMPS input that runs ``scene`` with ``scheme`` and dumps at ``times``."""
     options = options or Options()
     t_end = max(times) if times else None
-    text = _header(scene, data_file, options.gravity) + _scheme_block(scene, scheme, options, t_end)
+    text = header(scene, data_file, options.gravity) + _scheme_block(scene, scheme, options, t_end)
     if options.gravity is None:
         energy = "variable etotal equal ke+c_ethermal\n"
     else:  # with the gravitational potential energy
@@ -266,22 +282,24 @@ neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
         columns += f" {options.extra_columns}"
     colnames = " ".join(f"colname {ref} {name}" for ref, name in zip(references, NAMED))
     modify = f"format float %.10g time yes {colnames}"
-    text += f"run 0 post no\nwrite_dump all custom dump.0 {columns} modify {modify}\n"
-    # one continuous run: fix disph/dt (pair disph) ends a step on every multiple of
-    # the dump interval, so each snapshot is at its time exactly (sph/idealgas, with a
-    # fixed step, dumps on the first step at or after it: the dump's TIME says when);
-    # fix disph/dt's tend ends it on the last output time (fix halt after it, with
-    # sph/idealgas), the run 0 logs the final thermo row
-    if not times:
-        return text
-    end = "" if scheme in ("disph", "ssph") else \
-        f"fix stop all halt 1 v_t >= {_num(t_end * (1 - 1e-12))} error continue\n"
+    if not times:   # the snapshot at t = 0 only
+        return text + f"run 0 post no\nwrite_dump all custom {INITIAL_DUMP} {columns} modify {modify}\n"
+    # one continuous run: its dump writes the snapshot at t = 0 at the run's set-up
+    # (dump.t.0); fix disph/dt (pair disph) ends a step on every multiple of the dump
+    # interval, so each snapshot is at its time exactly (sph/idealgas, with a fixed
+    # step, dumps on the first step at or after it: the dump's TIME says when).  Fix
+    # disph/dt's tend ends the run on the last output time and prints the thermo row
+    # of that step; sph/idealgas runs the steps that reach it; fix disph/kdk's tend
+    # ends the run without that row: a run 0 after it logs it
+    steps = options.steps or 100000000
+    if scheme == "sph/idealgas":
+        steps = min(steps, steps_to(t_end, idealgas_timestep(scene, options)))
     text += f"""dump snap all custom 1 dump.t.* {columns}
 dump_modify snap every/time {_num(output_interval(times))} {modify}
-{end}run {options.steps or 100000000}
-undump snap
-run 0 post no
+run {steps}
 """
+    if scheme in ("disph", "ssph") and options.integrator is not None:
+        text += "undump snap\nrun 0 post no\n"
     return text
 
 
@@ -642,7 +660,7 @@ def run(scene, scheme, times, workdir, nprocs=1, options=None, cache=None):
     data_file = os.path.join(workdir, "scene.data")
     if options.gravity is None:
         lammps_data.write_data(data_file, scene)
-    else:    # with the charge of grav/long's kspace solver (as in _header)
+    else:    # with the charge of grav/long's kspace solver (as in header)
         lammps_data.write_data(data_file, scene, f"SPH-DI scene {scene.meta.get('name', '')} with gravity",
                                atom_style="hybrid sph charge")
     script = input_script(scene, scheme, times, "scene.data", options)
@@ -668,10 +686,21 @@ def read_back(workdir, scheme, times, wall, strict=True):
     with open(os.path.join(workdir, "log.lammps")) as fh:
         log_text = fh.read()
     thermo = parse_thermo(log_text)
-    snapshots = [dict(lammps_data.read_dump(os.path.join(workdir, "dump.0"))[0], file="dump.0")]
+    first = initial_dump(workdir)
+    snapshots = [dict(lammps_data.read_dump(os.path.join(workdir, first))[0], file=first)]
     snapshots += snapshots_at(workdir, times, strict)
     steps = int(thermo["step"][-1]) if thermo else 0
     return Result(scheme, snapshots, thermo, wall, steps, workdir, log_warnings(log_text))
+
+
+# the snapshot at t = 0: written by the run's time dump at its set-up, or (an input
+# without output times) by write_dump
+INITIAL_DUMP, INITIAL_TIME_DUMP = "dump.0", "dump.t.0"
+
+
+def initial_dump(workdir):
+    """The name of the snapshot at t = 0 of the run in ``workdir``."""
+    return INITIAL_DUMP if os.path.exists(os.path.join(workdir, INITIAL_DUMP)) else INITIAL_TIME_DUMP
 
 
 def snapshots_at(workdir, times, strict=True):

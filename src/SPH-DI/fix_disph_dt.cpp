@@ -20,6 +20,7 @@
 #include "utils.h"
 #include "variable.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -136,6 +137,13 @@ void FixDISPHDt::end_of_step()
     }
     stopped = true;
     timer->force_timeout();
+    // the last step of the run prints its thermo row, as the last step of a run
+    // that ends on its step count does (its energy computes were scheduled for it
+    // at the end of the step before, below)
+    if (!update->setupflag) {
+      output->next_thermo = update->ntimestep;
+      output->next        = std::min(output->next, output->next_thermo);
+    }
   }
   // the computes of a time-based dump written at the end of this step are
   // evaluated afresh (LAMMPS schedules them by step, which a changing dt moves):
@@ -164,6 +172,9 @@ void FixDISPHDt::end_of_step()
   if (dtmax > 0.0) dt = std::min(dt, dtmax);
   dt          = land_on_next_time(dt, now);
   laststep_dt = dt;
+  // the next step ends on tend and prints its thermo row: its energies are tallied
+  if (has_tend && !stopped && now + dt >= tend - REACHED * dt)
+    modify->addstep_compute(update->ntimestep + 1);
   if (dt == update->dt) return;
 
   // the protocol of fix dt/reset: keep the elapsed time right, then tell everyone

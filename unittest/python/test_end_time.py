@@ -56,3 +56,38 @@ def test_tend_beyond_the_run_is_not_reached(tmp_path):
     lmp.command("run 7")
     assert lmp.get_thermo("step") == 7 and lmp.get_thermo("time") < 100
     lmp.close()
+
+
+def _rows(log_text, width):
+    """The thermo rows of ``width`` numbers of a log."""
+    rows = []
+    for line in log_text.splitlines():
+        words = line.split()
+        if len(words) == width and words[0].isdigit():
+            rows.append([float(w) for w in words])
+    return rows
+
+
+def test_the_step_on_tend_prints_its_thermo_row(tmp_path):
+    """The step that ends on T is a thermo step, with the energy of compute pe
+    tallied on it (which LAMMPS requires of a thermo step): the log's row of the
+    run's last step is at T and holds the state a run 0 afterwards prints."""
+    lmp = gas("tend 0.1537", tmp_path)
+    lmp.command("compute e all sph/e/atom")
+    lmp.command("compute et all reduce sum c_e")
+    lmp.command("thermo_style custom step time ke c_et pe")
+    lmp.command("thermo_modify format float %.17g")
+    lmp.command("thermo 1000")
+    lmp.command("run 100000")
+    lmp.command("run 0 post no")
+    lmp.close()
+    rows = _rows((tmp_path / "log.lammps").read_text(), 5)
+    # the set-up of the run (step 0), its last step, the run 0
+    assert [r[0] for r in rows][:1] == [0] and len(rows) == 3
+    last, again = rows[1], rows[2]
+    assert last[0] == again[0] > 5
+    assert last[1] == pytest.approx(0.1537, rel=1e-14, abs=0)
+    # the same positions, velocities and energies: the same kinetic and thermal
+    # energy to the bit, the potential energy (of a new neighbor list) to round-off
+    assert last[1:4] == again[1:4]
+    assert last[4] == pytest.approx(again[4], rel=1e-12, abs=1e-300)
