@@ -281,7 +281,8 @@ neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
     if options.extra_columns:
         columns += f" {options.extra_columns}"
     colnames = " ".join(f"colname {ref} {name}" for ref, name in zip(references, NAMED))
-    modify = f"format float %.10g time yes {colnames}"
+    # buffer no: each row written as it is formatted, not the text of all kept first
+    modify = f"format float %.10g time yes buffer no {colnames}"
     if not times:   # the snapshot at t = 0 only
         return text + f"run 0 post no\nwrite_dump all custom {INITIAL_DUMP} {columns} modify {modify}\n"
     # one continuous run: its dump writes the snapshot at t = 0 at the run's set-up
