@@ -20,7 +20,8 @@ LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
 --footprint [REV ...] measures the memory and the set-up time of the user's run on
 1 rank at the sizes of --sizes with each build (default: this tree) and each
 scheme of --footprint-schemes (default disph; sph/idealgas and read_data, the
-atoms read with no pair style, give the floor LAMMPS sets), interleaved:
+atoms read and given pair disph's ghost atoms with no pair style, give the
+floor LAMMPS sets), interleaved:
 the peak resident set of the process (its slope over N is the memory per
 particle) and the wall time outside LAMMPS' run loops (per 100k particles, also
 as a slope), with fix disph/h's part of the set-up (the first list build and h
@@ -70,17 +71,23 @@ class Variant:
         if self.python is None:
             return run.input_script(scene, scheme, times, "scene.data", options)
         import pickle
+        import site
 
-        code = ("import pickle, sys\nfrom sphdi import run\nscene, scheme, times, options = "
-                "pickle.load(sys.stdin.buffer)\n"
+        # python -S: without the site hooks, which would import this tree's
+        # editable sphdi; the build's sphdi first, then the packages of this venv
+        path = [self.python] + site.getsitepackages()
+        code = (f"import pickle, sys\nsys.path[:0] = {path!r}\nfrom sphdi import run\n"
+                "scene, scheme, times, options = pickle.load(sys.stdin.buffer)\n"
+                "assert run.__file__.startswith(sys.path[0])\n"
                 "sys.stdout.write(run.input_script(scene, scheme, times, 'scene.data', options))\n")
-        return subprocess.run([sys.executable, "-c", code], input=pickle.dumps((scene, scheme, times, options)),
-                              capture_output=True, check=True, env=dict(os.environ, PYTHONPATH=self.python),
-                              ).stdout.decode()
+        return subprocess.run([sys.executable, "-S", "-c", code], input=pickle.dumps((scene, scheme, times, options)),
+                              capture_output=True, check=True).stdout.decode()
 
 
 def this_tree():
-    return Variant("this tree")
+    """This tree's build: its plugin on LAMMPS_PLUGIN_PATH (for the wheel's lmp
+    binary; this environment's launcher finds it by itself)."""
+    return Variant("this tree", env=dict(os.environ, LAMMPS_PLUGIN_PATH=sphdi.plugin_dir()))
 
 
 def build_commit(rev, out):
@@ -89,7 +96,6 @@ def build_commit(rev, out):
     plugin (against this environment's LAMMPS wheel); the
     Variant that runs it: the wheel's lmp binary with LAMMPS_PLUGIN_PATH set to
     that build (so the plugin of this tree is not loaded)."""
-    import lammps
 
     from sphdi import _plugin
 
@@ -111,8 +117,15 @@ def build_commit(rev, out):
     _plugin.preload_mpi()    # the wheel's lmp needs the MPI library on LD_LIBRARY_PATH
     env = dict(os.environ, LAMMPS_PLUGIN_PATH=build,
                LAMMPS_POTENTIALS=os.path.join(tree, "potentials"))
-    return Variant(f"{rev} ({sha})", os.path.join(os.path.dirname(lammps.__file__), "lmp"), env,
-                   os.path.join(tree, "python"))
+    return Variant(f"{rev} ({sha})", wheel_lmp(), env, os.path.join(tree, "python"))
+
+
+def wheel_lmp():
+    """The LAMMPS wheel's lmp binary (the environment of this process, importing
+    sphdi, has it find the MPI library and this tree's plugin)."""
+    import lammps
+
+    return os.path.join(os.path.dirname(lammps.__file__), "lmp")
 
 
 def bench_options(scene, scheme, nngb, steps):
@@ -290,7 +303,7 @@ def thread_markdown(rows, load):
 
 def footprint_run(scene, scheme, workdir, nngb, steps, variant):
     """The user's run of ``scene`` (as :func:`time_run`) as one process of its own:
-    its peak resident set (kB, of the process tree), wall time, the time inside
+    its peak resident set (kB), wall time, the time inside
     LAMMPS' run loops, LAMMPS' own count of its memory, the atoms, the ghosts and
     fix disph/h's seconds in the set-up (the list build and the h solve of step 0)."""
     import time
@@ -300,8 +313,9 @@ def footprint_run(scene, scheme, workdir, nngb, steps, variant):
     if not os.path.exists(data):
         lammps_data.write_data(data, scene)
     times, options = bench_options(scene, scheme, nngb, steps)
-    if scheme == BARE:   # the atoms read and set up, no pair style
-        script = run.header(scene, "scene.data") + "run 0\n"
+    if scheme == BARE:   # the atoms read, with the ghost shell of pair disph, no pair style
+        cutoff = float(bare_ghost_cutoff(scene, nngb))
+        script = run.header(scene, "scene.data") + f"comm_modify cutoff {cutoff!r}\nrun 0\n"
     else:
         script = variant.input_script(scene, scheme, times, options)
     with open(os.path.join(workdir, "in.footprint"), "w") as fh:
@@ -310,13 +324,17 @@ def footprint_run(scene, scheme, workdir, nngb, steps, variant):
         if name.startswith("dump."):
             os.remove(os.path.join(workdir, name))
     env = dict(variant.env or os.environ, OMP_NUM_THREADS="1")
+    # the wheel's lmp binary itself for every build (not this environment's Python
+    # launcher), started by GNU time, which reports its peak resident set: a process
+    # forked from this one would carry this process's peak in its own
     start = time.perf_counter()
-    process = subprocess.Popen([variant.executable or sphdi.lmp_executable(), "-in", "in.footprint",
-                                "-nocite", "-screen", "none"], cwd=workdir, env=env)
-    _, status, usage = os.wait4(process.pid, 0)
+    status = subprocess.run(["/usr/bin/time", "-f", "%M", "-o", "maxrss.txt", variant.executable or wheel_lmp(),
+                             "-in", "in.footprint", "-nocite", "-screen", "none"], cwd=workdir, env=env).returncode
     wall = time.perf_counter() - start
     if status != 0:
         raise RuntimeError(f"the run in {workdir} failed (status {status})")
+    with open(os.path.join(workdir, "maxrss.txt")) as fh:
+        maxrss = int(fh.read().split()[-1])
     with open(os.path.join(workdir, "log.lammps")) as fh:
         log = fh.read()
     loop = sum(float(m[1]) for m in re.finditer(r"Loop time of ([0-9.eE+-]+)", log))
@@ -326,14 +344,23 @@ def footprint_run(scene, scheme, workdir, nngb, steps, variant):
     if scheme in ("disph", "ssph"):
         timers = [float(w) for w in next(line.split() for line in log.splitlines()
                                          if line.split()[:1] == ["0"])[-2:]]
-    return dict(rss_kb=usage.ru_maxrss, wall=wall, loop=loop, lammps_mb=memory,
+    return dict(rss_kb=maxrss, wall=wall, loop=loop, lammps_mb=memory,
                 natoms=int(re.search(r"with (\d+) atoms", log)[1]),
                 nghost=float(re.search(r"Nghost:\s+(\S+)", log)[1]),
                 setup_list=timers[0], setup_solve=timers[1])
 
 
-# the footprint of LAMMPS alone: read_data and a run 0 of the atoms, no pair style
+# the footprint of LAMMPS alone: read_data and a run 0 of the atoms with the ghost
+# atoms pair disph has at its set-up, no pair style
 BARE = "read_data"
+
+
+def bare_ghost_cutoff(scene, nngb):
+    """The ghost cutoff of pair disph at the set-up of the user's run: 2 h_cap
+    (fix disph/h's default hgrow 1.1 times the largest h of the density
+    estimate) plus the neighbor skin of :func:`sphdi.run.input_script`."""
+    h_max = sph.smoothing_length(np.min(scene.rho / scene.mass), scene.dimension, nngb)
+    return 2 * 1.1 * h_max + 0.25 * h_max
 
 
 def footprint(out, revs, sizes, repeats, steps, nngb, schemes=("disph",)):
@@ -372,7 +399,8 @@ def footprint(out, revs, sizes, repeats, steps, nngb, schemes=("disph",)):
 
 def footprint_markdown(builds, load):
     lines = ["## Memory and set-up time (1 rank, the user's run)", "",
-             f"Per build, scheme ({BARE}: the atoms read and a run 0 without a pair style) and N: "
+             f"Per build, scheme ({BARE}: the atoms read and a run 0 with pair disph's ghost atoms, "
+             f"without a pair style) and N: "
              f"peak resident set of the process, LAMMPS' own count of its "
              f"memory, ghosts per atom, wall time of the process outside LAMMPS' run loops "
              f"(reading the data, the set-ups, the snapshots written between runs, the start of "
@@ -681,7 +709,7 @@ def main(argv=None):
                          "('.' = this tree, the default); writes OUT/footprint.json and footprint.md")
     ap.add_argument("--footprint-schemes", nargs="+", default=["disph"], choices=SCHEMES + (BARE,),
                     help="the schemes of --footprint (default disph; read_data: LAMMPS reading the atoms "
-                         "and a run 0 without a pair style)")
+                         "and a run 0 with pair disph's ghost atoms, without a pair style)")
     ap.add_argument("--sizes", type=int, nargs="+", help="n_left of the glass tubes (default 24 48 192)")
     args = ap.parse_args(argv)
     out = args.out
