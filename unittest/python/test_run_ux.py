@@ -265,3 +265,14 @@ def test_every_command_line_option_has_a_help_text():
     assert len(options) > 40
     assert [name for name, text in options if not text] == []
     assert {"run", "gravity", "extremes"} <= set(build_parser()._subparsers._group_actions[0].choices)
+
+
+@pytest.mark.parametrize("dt,t_end", [(0.1, 0.3), (0.013, 0.2), (1 / 3, 1.0), (0.016095898, 0.2), (0.5, 0.1)])
+def test_idealgas_step_count_is_the_step_fix_halt_stopped_on(dt, t_end):
+    """sph/idealgas runs steps_to(t_end, dt) steps: the first step count whose
+    time, as LAMMPS sums it (n dt), reaches t_end (1 - 1e-12), the step on which
+    fix halt v_t >= t_end (1 - 1e-12) stopped the run."""
+    n = run.steps_to(t_end, dt)
+    threshold = t_end * (1 - 1e-12)
+    assert n >= 1 and n * dt >= threshold
+    assert n == 1 or (n - 1) * dt < threshold
