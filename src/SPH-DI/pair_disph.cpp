@@ -237,7 +237,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   // the packed pairs of one i: j, the separation, and the pair's force and the
   // energy rate of j
   int most = 0;
-  for (int i = ibegin; i < iend; i++) most = std::max(most, neigh.count(i));
+  for (int i = ibegin; i < iend; i++) most = std::max(most, neigh.forward_count(i));
   std::vector<int> pj(most);
   std::vector<double> pair_data(8 * static_cast<size_t>(most));
   double *pdx = pair_data.data(), *pdy = pdx + most, *pdz = pdy + most, *prsq = pdz + most;
@@ -253,10 +253,10 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     const double cui = conduct ? cu[i] : 0.0, cpi = conduct ? cp[i] : 0.0;
     const double vxi = v0[3 * i], vyi = v0[3 * i + 1], vzi = v0[3 * i + 2];
     const int *jlist = neigh.neighbors(i);
-    const int jnum   = neigh.count(i);
+    const int jnum   = neigh.forward_count(i);    // the entries j > i
 
-    // the pairs of i: j > i (an owned pair with j < i is seen from j), an active
-    // member, r < max(2h_i, 2h_j)
+    // the pairs of i: j > i (an owned pair with j < i is seen from j: the list holds
+    // those after the first jnum entries), an active member, r < max(2h_i, 2h_j)
     int npair = 0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];
@@ -274,7 +274,7 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
       pdy[npair]          = dely;
       pdz[npair]          = delz;
       prsq[npair]         = rsq;
-      npair += (j >= i) & (active_i | active_j) & (rsq < supp * supp) & (rsq > 0.0);
+      npair += (active_i | active_j) & (rsq < supp * supp) & (rsq > 0.0);
     }
 
     double fxi = 0.0, fyi = 0.0, fzi = 0.0, dei = 0.0;

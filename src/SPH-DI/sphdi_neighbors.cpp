@@ -172,6 +172,7 @@ void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *con
     const double ri = radius[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const Level &own = levels_[level_of[i]];
+    const int n0     = n;
     for (int l = 0; l < nlevel_; l++) {
       const Level &lev = levels_[l];
       if (lev.atoms.empty()) continue;
@@ -184,6 +185,21 @@ void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *con
       n = search((lev.rmax > COARSE_RATIO * ri) ? lev.coarse : lev.fine, i, xi, yi, zi, ri + skin_,
                  reach, chunk.pairs, n);
     }
+    // the entries j > i first, then the j < i, each in search order (every entry is
+    // written to both places, the ends advanced by the test: no branch)
+    int *p = chunk.pairs.data.get();
+    if (chunk.backward.size() < static_cast<size_t>(n - n0)) chunk.backward.resize(n - n0);
+    int *back = chunk.backward.data();
+    int nf = n0, nb = 0;
+    for (int k = n0; k < n; k++) {
+      const int j = p[k];
+      p[nf]       = j;
+      back[nb]    = j;
+      nf += j > i;
+      nb += j < i;
+    }
+    std::copy(back, back + nb, p + nf);
+    forward_[i]    = nf - n0;
     offset_[i + 1] = n;
   }
 }
@@ -197,6 +213,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   for (int i = 0; i < nlocal; i++)
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
   offset_.assign(nlocal + 1, 0);
+  forward_.assign(nlocal, 0);
   // chunks of equal numbers of owned atoms, CHUNKS_PER_THREAD per thread
   nthreads     = std::max(1, nthreads);
   chunk_atoms_ = std::max(1, nthreads == 1 ? nlocal : nlocal / (CHUNKS_PER_THREAD * nthreads) + 1);

@@ -25,6 +25,11 @@
    searched into a buffer of its own (the list is those buffers, not a copy of
    them); the pairs of each atom come in the order of the serial search, so the
    list is the same for any number of threads.
+
+   The entries of atom i are split: first the j > i (the ghosts, whose indices follow
+   the owned atoms, among them), then the owned j < i, each in the order of the
+   search. A loop that takes each pair once (from its smaller index) reads the first
+   part alone.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
@@ -44,6 +49,9 @@ class SupportNeighborList {
              double skin, const int *mask = nullptr, int bit = 0, int nthreads = 1);
 
   int count(int i) const { return offset_[i + 1] - offset_[i]; }
+  // the first forward_count(i) entries of neighbors(i) are the j > i (in the order of
+  // the search), the others the owned j < i: a loop over each pair once reads those alone
+  int forward_count(int i) const { return forward_[i]; }
   // |x_i - x_i at the build| of owned atom i
   double displacement(int i, const double *const *x) const
   {
@@ -115,6 +123,7 @@ class SupportNeighborList {
   struct Chunk {
     int first = 0;
     PairBuffer pairs;
+    std::vector<int> backward;    // scratch of the split of one atom's entries
   };
   std::vector<Chunk> chunks_;    // chunk c: the owned atoms [c chunk_atoms_, (c + 1) chunk_atoms_)
   int chunk_atoms_ = 1;
@@ -122,6 +131,7 @@ class SupportNeighborList {
   // of a core, on a busy machine, takes fewer)
   static constexpr int CHUNKS_PER_THREAD = 8;
   std::vector<int> offset_;
+  std::vector<int> forward_;    // entries j > i of owned atom i (they come first)
   std::vector<double> radius_;
   std::vector<double> built_x_;    // positions of the owned atoms at the build
   double skin_ = 0.0;
