@@ -134,7 +134,9 @@ int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, d
       // the cells of one row are contiguous in the member arrays
       const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
       const int mend   = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
-      out.ensure(n, static_cast<size_t>(n) + (mend - mbegin));
+      // (the test inline: a call on every row would spill the registers of the loop)
+      const size_t need = static_cast<size_t>(n) + (mend - mbegin);
+      if (need > out.capacity) out.ensure(n, need);
       int *o = out.data.get();
       for (int m = mbegin; m < mend; m++) {
         const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
@@ -220,8 +222,30 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   const int nchunk = std::max(1, (nlocal + chunk_atoms_ - 1) / chunk_atoms_);
   chunks_.resize(nchunk);
   for (int c = 0; c < nchunk; c++) chunks_[c].first = c * chunk_atoms_;
-  auto member = [mask, bit](int j) {
+  auto in_group = [mask, bit](int j) {
     return !mask || (mask[j] & bit);
+  };
+  // a pair is stored within max(R_i, R_j) + skin <= (largest radius) + skin: a ghost
+  // farther than that from the box of the owned members along an axis has no pair and
+  // is not binned (the ghost cutoff, from the largest h the run allows, is wider)
+  double olo[3] = {INFINITY, INFINITY, INFINITY}, ohi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double rall = 0.0;
+  for (int j = 0; j < nall; j++) {
+    if (!in_group(j)) continue;
+    rall = std::max(rall, radius[j]);
+    if (j >= nlocal) continue;
+    for (int d = 0; d < 3; d++) {
+      olo[d] = std::min(olo[d], x[j][d]);
+      ohi[d] = std::max(ohi[d], x[j][d]);
+    }
+  }
+  const double pad = rall + skin;
+  auto member      = [&](int j) {
+    if (!in_group(j)) return false;
+    if (j < nlocal) return true;
+    for (int d = 0; d < 3; d++)
+      if (x[j][d] < olo[d] - pad || x[j][d] > ohi[d] + pad) return false;
+    return true;
   };
   int first = 0;
   while (first < nall && !member(first)) first++;
@@ -270,7 +294,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     }
     nlevel_ = std::max(nlevel_, l + 1);
   }
-  // the grids of every level, each binned by one thread: fine cells of half the
+  // the grids of every level, each binned by one thread: fine cells of FINE_CELL the
   // level's reach (in y and z), coarse cells of the full reach where a particle
   // searches it with a radius below rmax / COARSE_RATIO, blocks of the largest reach
   const int njobs = 3 * nlevel_;
@@ -285,7 +309,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       g.release();
       continue;
     }
-    const double size = &g == &lev.fine     ? 0.5 * (lev.rmax + skin)
+    const double size = &g == &lev.fine     ? FINE_CELL * (lev.rmax + skin)
                         : &g == &lev.coarse ? lev.rmax + skin
                                             : rmax + skin;
     g.bin(x, radius, lev.atoms, lo_, hi, dim, size, skin, &g == &lev.blocks);

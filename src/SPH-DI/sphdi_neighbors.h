@@ -81,7 +81,7 @@ class SupportNeighborList {
   // are X_CELLS_PER_SIZE times thinner in x than in y and z: a row then ends close to
   // the sphere at no extra cost per row
   struct Grid {
-    static constexpr int X_CELLS_PER_SIZE = 4;
+    static constexpr int X_CELLS_PER_SIZE = 5;
     int ncell[3]                          = {1, 1, 1};
     double cell[3]                        = {1.0, 1.0, 1.0};
     double inv_cell[3]                    = {1.0, 1.0, 1.0};
@@ -96,7 +96,7 @@ class SupportNeighborList {
     bool occupied(const double lo[3], double xi, double yi, double zi, double reach) const;
     void release();
   };
-  // particles of similar radius: a fine grid (cells of half the level's reach) for
+  // particles of similar radius: a fine grid (cells of FINE_CELL the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
   // reach) for searches from smaller particles, which see few members per cell (built
   // only where a particle that small exists), and blocks of the largest reach of all
@@ -108,7 +108,11 @@ class SupportNeighborList {
     Grid fine, coarse, blocks;
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
-  static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
+  // the cells of a fine grid, in y and z, in units of the level's reach: a search
+  // then scans ~14 rows of cells holding ~2.4 times the members of its sphere (at 1/2:
+  // ~21 rows, 2.0 times); the set-up of a row costs more than the extra distance tests
+  static constexpr double FINE_CELL = 0.667;
+  static constexpr int MAXLEVEL     = 33;    // radii over 2^11 = 2048 apart share the last level
   // a level searched from particle i through its coarse grid: rmax > COARSE_RATIO R_i
   static constexpr double COARSE_RATIO = 1.5;
   // a buffer of ints that grows by doubling and is never initialised: the pages of
