@@ -81,7 +81,7 @@ class SupportNeighborList {
   // are X_CELLS_PER_SIZE times thinner in x than in y and z: a row then ends close to
   // the sphere at no extra cost per row
   struct Grid {
-    static constexpr int X_CELLS_PER_SIZE = 5;
+    static constexpr int X_CELLS_PER_SIZE = 6;
     int ncell[3]                          = {1, 1, 1};
     double cell[3]                        = {1.0, 1.0, 1.0};
     double inv_cell[3]                    = {1.0, 1.0, 1.0};
@@ -109,9 +109,9 @@ class SupportNeighborList {
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
   // the cells of a fine grid, in y and z, in units of the level's reach: a search
-  // then scans ~14 rows of cells holding ~2.4 times the members of its sphere (at 1/2:
+  // then scans ~11 rows of cells holding ~2.7 times the members of its sphere (at 1/2:
   // ~21 rows, 2.0 times); the set-up of a row costs more than the extra distance tests
-  static constexpr double FINE_CELL = 0.667;
+  static constexpr double FINE_CELL = 0.8;
   static constexpr int MAXLEVEL     = 33;    // radii over 2^11 = 2048 apart share the last level
   // a level searched from particle i through its coarse grid: rmax > COARSE_RATIO R_i
   static constexpr double COARSE_RATIO = 1.5;
