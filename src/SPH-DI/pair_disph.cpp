@@ -237,7 +237,12 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   // the packed pairs of one i: j, the separation, and the pair's force and the
   // energy rate of j
   int most = 0;
-  for (int i = ibegin; i < iend; i++) most = std::max(most, neigh.count(i));
+  // (the list holds each atom's entries j > i first, then its owned j < i: with
+  // forces active an active row also reads the latter, for its inactive partners)
+  const auto row_length = [&](int i) {
+    return only ? neigh.count(i) : neigh.forward_count(i);
+  };
+  for (int i = ibegin; i < iend; i++) most = std::max(most, row_length(i));
   std::vector<int> pj(most);
   std::vector<double> pair_data(8 * static_cast<size_t>(most));
   double *pdx = pair_data.data(), *pdy = pdx + most, *pdz = pdy + most, *prsq = pdz + most;
@@ -254,10 +259,10 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
     const double cui = conduct ? cu[i] : 0.0, cpi = conduct ? cp[i] : 0.0;
     const double vxi = v0[3 * i], vyi = v0[3 * i + 1], vzi = v0[3 * i + 2];
     const int *jlist = neigh.neighbors(i);
-    const int jnum   = neigh.count(i);
+    const int jnum   = row_length(i);
 
-    // the pairs of i (an active atom): j > i, or j < i inactive (an owned pair with an
-    // active j < i is seen from j), r < max(2h_i, 2h_j)
+    // the pairs of i (an active atom): j > i, or (forces active) an owned j < i that is
+    // inactive (an owned pair with an active j < i is seen from j), r < max(2h_i, 2h_j)
     int npair = 0;
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj];

@@ -134,7 +134,9 @@ int SupportNeighborList::search(const Grid &g, int self, double xi, double yi, d
       // the cells of one row are contiguous in the member arrays
       const int mbegin = start[row + clamped_cell(xi - halfwidth, lo_[0], inv_cx, nx)];
       const int mend   = start[row + clamped_cell(xi + halfwidth, lo_[0], inv_cx, nx) + 1];
-      out.ensure(n, static_cast<size_t>(n) + (mend - mbegin));
+      // (the test inline: a call on every row would spill the registers of the loop)
+      const size_t need = static_cast<size_t>(n) + (mend - mbegin);
+      if (need > out.capacity) out.ensure(n, need);
       int *o = out.data.get();
       for (int m = mbegin; m < mend; m++) {
         const double dx = xi - px[m], dy = yi - py[m], dz = zi - pz[m];
@@ -172,6 +174,7 @@ void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *con
     const double ri = radius[i];
     const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
     const Level &own = levels_[level_of[i]];
+    const int n0     = n;
     for (int l = 0; l < nlevel_; l++) {
       const Level &lev = levels_[l];
       if (lev.atoms.empty()) continue;
@@ -184,6 +187,21 @@ void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *con
       n = search((lev.rmax > COARSE_RATIO * ri) ? lev.coarse : lev.fine, i, xi, yi, zi, ri + skin_,
                  reach, chunk.pairs, n);
     }
+    // the entries j > i first, then the j < i, each in search order (every entry is
+    // written to both places, the ends advanced by the test: no branch)
+    int *p = chunk.pairs.data.get();
+    if (chunk.backward.size() < static_cast<size_t>(n - n0)) chunk.backward.resize(n - n0);
+    int *back = chunk.backward.data();
+    int nf = n0, nb = 0;
+    for (int k = n0; k < n; k++) {
+      const int j = p[k];
+      p[nf]       = j;
+      back[nb]    = j;
+      nf += j > i;
+      nb += j < i;
+    }
+    std::copy(back, back + nb, p + nf);
+    forward_[i]    = nf - n0;
     offset_[i + 1] = n;
   }
 }
@@ -197,14 +215,37 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   for (int i = 0; i < nlocal; i++)
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
   offset_.assign(nlocal + 1, 0);
+  forward_.assign(nlocal, 0);
   // chunks of equal numbers of owned atoms, CHUNKS_PER_THREAD per thread
   nthreads     = std::max(1, nthreads);
   chunk_atoms_ = std::max(1, nthreads == 1 ? nlocal : nlocal / (CHUNKS_PER_THREAD * nthreads) + 1);
   const int nchunk = std::max(1, (nlocal + chunk_atoms_ - 1) / chunk_atoms_);
   chunks_.resize(nchunk);
   for (int c = 0; c < nchunk; c++) chunks_[c].first = c * chunk_atoms_;
-  auto member = [mask, bit](int j) {
+  auto in_group = [mask, bit](int j) {
     return !mask || (mask[j] & bit);
+  };
+  // a pair is stored within max(R_i, R_j) + skin <= (largest radius) + skin: a ghost
+  // farther than that from the box of the owned members along an axis has no pair and
+  // is not binned (the ghost cutoff, from the largest h the run allows, is wider)
+  double olo[3] = {INFINITY, INFINITY, INFINITY}, ohi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double rall = 0.0;
+  for (int j = 0; j < nall; j++) {
+    if (!in_group(j)) continue;
+    rall = std::max(rall, radius[j]);
+    if (j >= nlocal) continue;
+    for (int d = 0; d < 3; d++) {
+      olo[d] = std::min(olo[d], x[j][d]);
+      ohi[d] = std::max(ohi[d], x[j][d]);
+    }
+  }
+  const double pad = rall + skin;
+  auto member      = [&](int j) {
+    if (!in_group(j)) return false;
+    if (j < nlocal) return true;
+    for (int d = 0; d < 3; d++)
+      if (x[j][d] < olo[d] - pad || x[j][d] > ohi[d] + pad) return false;
+    return true;
   };
   int first = 0;
   while (first < nall && !member(first)) first++;
@@ -253,7 +294,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
     }
     nlevel_ = std::max(nlevel_, l + 1);
   }
-  // the grids of every level, each binned by one thread: fine cells of half the
+  // the grids of every level, each binned by one thread: fine cells of FINE_CELL the
   // level's reach (in y and z), coarse cells of the full reach where a particle
   // searches it with a radius below rmax / COARSE_RATIO, blocks of the largest reach
   const int njobs = 3 * nlevel_;
@@ -268,7 +309,7 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       g.release();
       continue;
     }
-    const double size = &g == &lev.fine     ? 0.5 * (lev.rmax + skin)
+    const double size = &g == &lev.fine     ? FINE_CELL * (lev.rmax + skin)
                         : &g == &lev.coarse ? lev.rmax + skin
                                             : rmax + skin;
     g.bin(x, radius, lev.atoms, lo_, hi, dim, size, skin, &g == &lev.blocks);

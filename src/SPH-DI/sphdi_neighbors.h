@@ -25,6 +25,11 @@
    searched into a buffer of its own (the list is those buffers, not a copy of
    them); the pairs of each atom come in the order of the serial search, so the
    list is the same for any number of threads.
+
+   The entries of atom i are split: first the j > i (the ghosts, whose indices follow
+   the owned atoms, among them), then the owned j < i, each in the order of the
+   search. A loop that takes each pair once (from its smaller index) reads the first
+   part alone.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
@@ -44,6 +49,9 @@ class SupportNeighborList {
              double skin, const int *mask = nullptr, int bit = 0, int nthreads = 1);
 
   int count(int i) const { return offset_[i + 1] - offset_[i]; }
+  // the first forward_count(i) entries of neighbors(i) are the j > i (in the order of
+  // the search), the others the owned j < i: a loop over each pair once reads those alone
+  int forward_count(int i) const { return forward_[i]; }
   // |x_i - x_i at the build| of owned atom i
   double displacement(int i, const double *const *x) const
   {
@@ -73,7 +81,7 @@ class SupportNeighborList {
   // are X_CELLS_PER_SIZE times thinner in x than in y and z: a row then ends close to
   // the sphere at no extra cost per row
   struct Grid {
-    static constexpr int X_CELLS_PER_SIZE = 4;
+    static constexpr int X_CELLS_PER_SIZE = 6;
     int ncell[3]                          = {1, 1, 1};
     double cell[3]                        = {1.0, 1.0, 1.0};
     double inv_cell[3]                    = {1.0, 1.0, 1.0};
@@ -88,7 +96,7 @@ class SupportNeighborList {
     bool occupied(const double lo[3], double xi, double yi, double zi, double reach) const;
     void release();
   };
-  // particles of similar radius: a fine grid (cells of half the level's reach) for
+  // particles of similar radius: a fine grid (cells of FINE_CELL the level's reach) for
   // searches from particles of this size or larger, a coarse one (cells of the full
   // reach) for searches from smaller particles, which see few members per cell (built
   // only where a particle that small exists), and blocks of the largest reach of all
@@ -100,7 +108,11 @@ class SupportNeighborList {
     Grid fine, coarse, blocks;
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
-  static constexpr int MAXLEVEL = 33;    // radii over 2^11 = 2048 apart share the last level
+  // the cells of a fine grid, in y and z, in units of the level's reach: a search
+  // then scans ~11 rows of cells holding ~2.7 times the members of its sphere (at 1/2:
+  // ~21 rows, 2.0 times); the set-up of a row costs more than the extra distance tests
+  static constexpr double FINE_CELL = 0.8;
+  static constexpr int MAXLEVEL     = 33;    // radii over 2^11 = 2048 apart share the last level
   // a level searched from particle i through its coarse grid: rmax > COARSE_RATIO R_i
   static constexpr double COARSE_RATIO = 1.5;
   // a buffer of ints that grows by doubling and is never initialised: the pages of
@@ -115,6 +127,7 @@ class SupportNeighborList {
   struct Chunk {
     int first = 0;
     PairBuffer pairs;
+    std::vector<int> backward;    // scratch of the split of one atom's entries
   };
   std::vector<Chunk> chunks_;    // chunk c: the owned atoms [c chunk_atoms_, (c + 1) chunk_atoms_)
   int chunk_atoms_ = 1;
@@ -122,6 +135,7 @@ class SupportNeighborList {
   // of a core, on a busy machine, takes fewer)
   static constexpr int CHUNKS_PER_THREAD = 8;
   std::vector<int> offset_;
+  std::vector<int> forward_;    // entries j > i of owned atom i (they come first)
   std::vector<double> radius_;
   std::vector<double> built_x_;    // positions of the owned atoms at the build
   double skin_ = 0.0;
