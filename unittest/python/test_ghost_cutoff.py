@@ -19,11 +19,11 @@ GROWN = re.compile(r"Fix disph/h: .* ghost cutoff 2 hcap = (\S+) \(grown (\d+) t
 
 
 def grown_in_main_run(workdir):
-    """The limit and the growths of the main run (the second of run 0, run, run 0)."""
+    """The limit and the growths of the run (the input makes one run)."""
     with open(f"{workdir}/log.lammps") as fh:
         lines = GROWN.findall(fh.read())
-    assert len(lines) == 3, lines
-    cutoff, growths, within = lines[1]
+    assert len(lines) == 1, lines
+    cutoff, growths, within = lines[0]
     return float(cutoff), int(growths), int(within)
 
 
