@@ -61,7 +61,7 @@ const StepArray STEP_ARRAYS[] = {
 }    // namespace
 
 FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr),
+    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), history(nullptr), alpha(nullptr),
     divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
     number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
     neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr), saved(nullptr),
@@ -128,7 +128,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   create_attribute = 1;
   force_reneighbor = 1;    // a reneighbor is asked for when the ghost cutoff must grow
   next_reneighbor  = -1;
-  maxexchange      = NEXCHANGE + SAVED_FLAG;
+  maxexchange      = NEXCHANGE + NSAVED - 1;
   comm_forward     = 5;
   vector_flag      = 1;
   size_vector      = VECTOR_LENGTH;
@@ -147,7 +147,7 @@ FixDISPHH::~FixDISPHH()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(h);
   memory->destroy(dlnh_dt);
-  memory->destroy(dlnh_dt2);
+  memory->destroy(history);
   memory->destroy(alpha);
   memory->destroy(divv_prev);
   memory->destroy(saved);
@@ -446,7 +446,13 @@ void FixDISPHH::setup_pre_force(int)
       }
       vest[i][k] = v[i][k];
     }
-    if (continuing) atom->esph[i] = saved[i][SAVED_EFORCE];
+    if (continuing) {
+      atom->esph[i]               = saved[i][SAVED_EFORCE];
+      history[i][HISTORY_D1]      = saved[i][SAVED_D1];
+      history[i][HISTORY_D2]      = saved[i][SAVED_D2];
+      history[i][HISTORY_SPAN]    = saved[i][SAVED_SPAN];
+      history[i][HISTORY_ELAPSED] = saved[i][SAVED_ELAPSED];
+    }
   }
   comm_mode = COMM_VEST;
   comm->forward_comm(this, 4);
@@ -493,9 +499,12 @@ void FixDISPHH::save_state()
       row[SAVED_V + k]    = v[i][k];
       row[SAVED_VEST + k] = vest[i][k];
     }
-    row[SAVED_E]        = atom->esph[i];
-    row[SAVED_DLNH_DT2] = dlnh_dt2[i];
-    row[SAVED_FLAG]     = 1.0;
+    row[SAVED_E]       = atom->esph[i];
+    row[SAVED_D1]      = history[i][HISTORY_D1];
+    row[SAVED_D2]      = history[i][HISTORY_D2];
+    row[SAVED_SPAN]    = history[i][HISTORY_SPAN];
+    row[SAVED_ELAPSED] = history[i][HISTORY_ELAPSED];
+    row[SAVED_FLAG]    = 1.0;
   }
 }
 
@@ -714,17 +723,9 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
     divv[i] = curlv[i] = signal_velocity[i] = 0.0;
     balsara[i]                              = 1.0;
   }
-  const double rate = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
-  if (pass.in_setup) {    // no history, unless the run continues the saved state
-    dlnh_dt2[i] = continuing ? saved[i][SAVED_DLNH_DT2] : 0.0;
-  } else {
-    // a repeated solve of this step (after a rebuild) finds this step's rate in
-    // dlnh_dt already: the change is taken from the previous step's rate
-    const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
-    // (solved only at the ends of its own steps: the first-order prediction)
-    dlnh_dt2[i] = integrator ? 0.0 : (rate - previous) / update->dt;
-  }
-  dlnh_dt[i] = rate;
+  // the history takes them once the step's solves are final (advance_history)
+  rate_now[i]                = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
+  history[i][HISTORY_NEWTON] = predict ? SPHDI::log_h_newton_step(s) : 0.0;
   return s;
 }
 
@@ -848,6 +849,33 @@ int FixDISPHH::sums_per_atom() const
   return 3 + (visc.uses_balsara() ? 1 : 0) + (visc.time_dependent() ? 1 : 0);
 }
 
+/* the history of the rate of h after this step's solves (one update per step,
+   whatever the passes of the solve): the particles solved now add their new rate.
+   The setup of a run starts it again (the rate alone), unless the run continues
+   the saved state, whose history setup_pre_force restored, and so does a
+   minimisation */
+void FixDISPHH::advance_history(int nlocal, bool in_setup)
+{
+  const GasTest gas = gas_test();
+  for (int i = 0; i < nlocal; i++) {
+    if (!gas(i) || (integrator && !integrator->is_active(i))) continue;
+    double *hist = history[i];
+    if (in_setup) {
+      if (!continuing) hist[HISTORY_D1] = hist[HISTORY_D2] = hist[HISTORY_SPAN] = 0.0;
+      dlnh_dt[i] = rate_now[i];
+    } else if (hist[HISTORY_ELAPSED] > 0.0) {
+      SPHDI::RateHistory r = rate_history(i);
+      r.advance(rate_now[i], hist[HISTORY_ELAPSED]);
+      dlnh_dt[i]         = r.rate;
+      hist[HISTORY_D1]   = r.d1;
+      hist[HISTORY_D2]   = r.d2;
+      hist[HISTORY_SPAN] = r.span;
+    } else
+      dlnh_dt[i] = rate_now[i];
+    hist[HISTORY_ELAPSED] = 0.0;
+  }
+}
+
 /* the starting point of this step's solve: h moved along the flow with the rate
    d ln h/dt of the last solve, extrapolated to the middle of the step with its
    change since the solve before, so that a particle in a compression or expansion
@@ -866,7 +894,12 @@ void FixDISPHH::predict_h(int nlocal)
 #endif
   for (int i = 0; i < nlocal; i++)
     if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
-      h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
+    {
+      double *hist = history[i];
+      h[i] = SPHDI::predicted_h(h[i], rate_history(i), hist[HISTORY_NEWTON], hist[HISTORY_ELAPSED],
+                                dt, bound);
+      hist[HISTORY_ELAPSED] += dt;
+    }
 }
 
 void FixDISPHH::compute_sums()
@@ -912,7 +945,6 @@ void FixDISPHH::compute_sums()
         build_list(nlocal, nall);
         settings.max_displacement = 0.0;
       }
-      settings.repeated        = growth > 0 || pass > 0;
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM]   = {0, 0, 0, 0};
       double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
@@ -998,6 +1030,7 @@ void FixDISPHH::compute_sums()
     grow_limit(max_of[H_NEEDED]);
     reneighbor_now();
   }
+  advance_history(nlocal, settings.in_setup);
   hmax_now = max_of[HMAX];
   // the ghost cutoff grows at the next step's exchange of atoms when the largest
   // h has less than sqrt(hgrow) of room left (h changes little in one step)
@@ -1249,7 +1282,8 @@ void FixDISPHH::grow_owned(int n)
   if (n <= nmax_owned) return;
   nmax_owned = std::max(n, std::min(atom->nmax, n + n / 8 + 64));
   memory->grow(dlnh_dt, nmax_owned, "disph/h:dlnh_dt");
-  memory->grow(dlnh_dt2, nmax_owned, "disph/h:dlnh_dt2");
+  memory->grow(history, nmax_owned, NHISTORY, "disph/h:history");
+  rate_now.resize(nmax_owned);
   memory->grow(divv_prev, nmax_owned, "disph/h:divv_prev");
   memory->grow(saved, nmax_owned, NSAVED, "disph/h:saved");
 }
@@ -1260,18 +1294,19 @@ void FixDISPHH::set_arrays(int i)
 {
   grow_owned(i + 1);
   h[i]       = 0.0;
-  dlnh_dt[i] = dlnh_dt2[i] = 0.0;
-  alpha[i]                 = ALPHA_UNSET;
-  divv_prev[i]             = 0.0;
-  saved[i][SAVED_FLAG]     = 0.0;
+  dlnh_dt[i] = 0.0;
+  for (int k = 0; k < NHISTORY; k++) history[i][k] = 0.0;
+  alpha[i]             = ALPHA_UNSET;
+  divv_prev[i]         = 0.0;
+  saved[i][SAVED_FLAG] = 0.0;
 }
 
 void FixDISPHH::copy_arrays(int i, int j, int)
 {
   grow_owned(std::max(i, j) + 1);
-  h[j]         = h[i];
-  dlnh_dt[j]   = dlnh_dt[i];
-  dlnh_dt2[j]  = dlnh_dt2[i];
+  h[j]       = h[i];
+  dlnh_dt[j] = dlnh_dt[i];
+  for (int k = 0; k < NHISTORY; k++) history[j][k] = history[i][k];
   alpha[j]     = alpha[i];
   divv_prev[j] = divv_prev[i];
   for (int k = 0; k < NSAVED; k++) saved[j][k] = saved[i][k];
@@ -1283,13 +1318,15 @@ int FixDISPHH::pack_exchange(int i, double *buf)
 {
   buf[0] = h[i];
   buf[1] = dlnh_dt[i];
-  buf[2] = dlnh_dt2[i];
-  buf[3] = alpha[i];
-  buf[4] = divv_prev[i];
-  buf[5] = saved[i][SAVED_FLAG];
-  if (buf[5] != 1.0) return NEXCHANGE;
-  for (int k = 0; k < SAVED_FLAG; k++) buf[NEXCHANGE + k] = saved[i][k];
-  return NEXCHANGE + SAVED_FLAG;
+  buf[2] = alpha[i];
+  buf[3] = divv_prev[i];
+  buf[4] = saved[i][SAVED_FLAG];
+  for (int k = 0; k < NHISTORY; k++) buf[5 + k] = history[i][k];
+  if (buf[4] != 1.0) return NEXCHANGE;
+  int m = NEXCHANGE;
+  for (int k = 0; k < NSAVED; k++)
+    if (k != SAVED_FLAG) buf[m++] = saved[i][k];
+  return m;
 }
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
@@ -1297,13 +1334,15 @@ int FixDISPHH::unpack_exchange(int nlocal, double *buf)
   grow_owned(nlocal + 1);
   h[nlocal]                 = buf[0];
   dlnh_dt[nlocal]           = buf[1];
-  dlnh_dt2[nlocal]          = buf[2];
-  alpha[nlocal]             = buf[3];
-  divv_prev[nlocal]         = buf[4];
-  saved[nlocal][SAVED_FLAG] = buf[5];
-  if (buf[5] != 1.0) return NEXCHANGE;
-  for (int k = 0; k < SAVED_FLAG; k++) saved[nlocal][k] = buf[NEXCHANGE + k];
-  return NEXCHANGE + SAVED_FLAG;
+  alpha[nlocal]             = buf[2];
+  divv_prev[nlocal]         = buf[3];
+  saved[nlocal][SAVED_FLAG] = buf[4];
+  for (int k = 0; k < NHISTORY; k++) history[nlocal][k] = buf[5 + k];
+  if (buf[4] != 1.0) return NEXCHANGE;
+  int m = NEXCHANGE;
+  for (int k = 0; k < NSAVED; k++)
+    if (k != SAVED_FLAG) saved[nlocal][k] = buf[m++];
+  return m;
 }
 
 // h, the saved state, alpha (the setup recomputes the div v the switch keeps)
@@ -1325,12 +1364,16 @@ void FixDISPHH::unpack_restart(int nlocal, int nth)
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
   const int count = static_cast<int>(extra[nlocal][m]);
   h[nlocal]       = extra[nlocal][m + 1];
-  dlnh_dt[nlocal] = dlnh_dt2[nlocal] = 0.0;    // the setup computes them (or takes the saved one)
-  saved[nlocal][SAVED_FLAG]          = 0.0;
-  if (count >= 2 + NSAVED)
-    for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
-  alpha[nlocal]     = count == NRESTART ? extra[nlocal][m + 2 + NSAVED] : ALPHA_UNSET;
-  divv_prev[nlocal] = 0.0;
+  dlnh_dt[nlocal] = 0.0;    // the setup computes it (and takes the history from the saved state)
+  for (int k = 0; k < NHISTORY; k++) history[nlocal][k] = 0.0;
+  for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = 0.0;
+  // the saved state of this version, or of the one before the history (its first
+  // 13 values, then alpha), or of the one before alpha (those 13 only)
+  const int nsaved = count == NRESTART ? NSAVED : count >= 2 + SAVED_FLAG + 1 ? SAVED_FLAG + 1 : 0;
+  for (int k = 0; k < nsaved; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
+  const bool with_alpha = count == NRESTART || count == NRESTART_RATE_ONLY;
+  alpha[nlocal]         = with_alpha ? extra[nlocal][m + 2 + nsaved] : ALPHA_UNSET;
+  divv_prev[nlocal]     = 0.0;
 }
 
 int FixDISPHH::size_restart(int)

@@ -92,12 +92,28 @@ class FixDISPHH : public Fix {
   // per-particle results (owned atoms; h, alpha, y, grad_h_factor, balsara, the
   // weights and the sound speed also on ghosts: the arrays of owned atoms only are
   // not sized for the ghosts, which in a narrow periodic box outnumber them)
-  double *h;            // smoothing length (persistent, migrates, restart)
-  double *dlnh_dt;      // d ln h/dt the constraint gives along the flow at the
-                        // last solve (persistent, migrates; recomputed by the
-                        // setup of every run)
-  double *dlnh_dt2;     // its rate of change between the last two solves (as
-                        // dlnh_dt; a continued run takes it from the saved state)
+  double *h;          // smoothing length (persistent, migrates, restart)
+  double *dlnh_dt;    // d ln h/dt the constraint gives along the flow at the
+                      // last solve (persistent, migrates; recomputed by the
+                      // setup of every run)
+  // the rest of the history the prediction extrapolates (SPHDI::RateHistory; per
+  // owned atom, persistent, migrates; a continued run takes it from the saved
+  // state): the divided differences of the rates of the last three solves, the time
+  // between the last two, the time since the last one (at the end of this step) and
+  // the last solve's Newton step past its accepted h
+  enum { HISTORY_D1, HISTORY_D2, HISTORY_SPAN, HISTORY_ELAPSED, HISTORY_NEWTON, NHISTORY };
+  double **history;
+  std::vector<double> rate_now;    // d ln h/dt of this step's solve (per owned atom)
+  SPHDI::RateHistory rate_history(int i) const
+  {
+    SPHDI::RateHistory r;
+    r.rate = dlnh_dt[i];
+    r.d1   = history[i][HISTORY_D1];
+    r.d2   = history[i][HISTORY_D2];
+    r.span = history[i][HISTORY_SPAN];
+    return r;
+  }
+  void advance_history(int nlocal, bool in_setup);
   double *alpha;        // alpha_i of a time-dependent viscosity switch
                         // (persistent, migrates, restart; ALPHA_UNSET until
                         // the first solve; also on ghosts)
@@ -121,19 +137,24 @@ class FixDISPHH : public Fix {
   // earlier run's last force evaluation used, the velocity estimates vest (fix sph
   // sets vest = v at a setup) and the half-step esph of fix sph, so it continues
   // that run to round-off. Per atom: unwrapped x, v, esph, vest, the esph of the
-  // force evaluation, dlnh_dt2 (the setup recomputes dlnh_dt) and a flag
+  // force evaluation, the history of the rate of h but the rate itself (the setup
+  // recomputes it) and a flag
   enum {
-    SAVED_X        = 0,
-    SAVED_V        = 3,
-    SAVED_E        = 6,
-    SAVED_VEST     = 7,
-    SAVED_EFORCE   = 10,
-    SAVED_DLNH_DT2 = 11,
-    SAVED_FLAG     = 12,
-    NSAVED         = 13
+    SAVED_X       = 0,
+    SAVED_V       = 3,
+    SAVED_E       = 6,
+    SAVED_VEST    = 7,
+    SAVED_EFORCE  = 10,
+    SAVED_D1      = 11,
+    SAVED_FLAG    = 12,
+    SAVED_D2      = 13,    // (after the flag: files of earlier versions end at it)
+    SAVED_SPAN    = 14,
+    SAVED_ELAPSED = 15,
+    NSAVED        = 16
   };
   // values per atom in an exchange (before the saved state) and in a restart file
-  enum { NEXCHANGE = 6, NRESTART = 3 + NSAVED };
+  // (that of the version before the history: h, 13 saved values and alpha)
+  enum { NEXCHANGE = 5 + NHISTORY, NRESTART = 3 + NSAVED, NRESTART_RATE_ONLY = 16 };
   double **saved;
   // during the setup of such a run esph holds the half-step value: the end-of-step one
   bool setup_continues() const { return continuing; }
@@ -245,10 +266,9 @@ class FixDISPHH : public Fix {
   struct SolvePass {
     SPHDI::SmoothingTarget target;
     SPHDI::SumWeights weights;
-    bool velocity_needed;               // div v, curl v, the signal velocity or the rate of h
-    bool in_setup;                      // the solve of a setup or a minimisation: no prediction
-    double max_displacement = 0.0;      // of any atom since the list was built
-    bool repeated           = false;    // this step's particles were solved before
+    bool velocity_needed;             // div v, curl v, the signal velocity or the rate of h
+    bool in_setup;                    // the solve of a setup or a minimisation: no prediction
+    double max_displacement = 0.0;    // of any atom since the list was built
   };
   bool list_expired(int nlocal, double &max_displacement) const;
   double list_complete_radius(int i, double max_displacement) const;

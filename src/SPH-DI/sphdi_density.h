@@ -118,12 +118,59 @@ inline double flow_rate_of_log_h(const SmoothingSolution &s, double nngb, double
   return -(s.residual + nngb) * dyt_dt / (s.sums.yt * s.sums.dmeasure * s.h);
 }
 
-/* the starting point of the next solve: h moved along the flow with the rate
-   d ln h/dt of the last solve, extrapolated to the middle of the step with its
-   change rate dlnh_dt2, the change in ln h bounded by +-bound */
-inline double predicted_h(double h, double dlnh_dt, double dlnh_dt2, double dt, double bound)
+/* the history of d ln h/dt that the next solves start from: the rate r of the
+   particle's last solve, the divided differences of the rates of its last three
+   solves, d1 = [r_n, r_n-1] and d2 = [r_n, r_n-1, r_n-2], and the time between its
+   last two solves (span; 0 while it has no earlier solve, which also leaves d2 at
+   0). The rate of the quadratic through the three, s after the last solve,
+
+       r(s) = r + d1 s + d2 s (s + span),
+
+   is ln h's rate to second order in the steps; its integral (log_h_change) is the
+   change of ln h to third order, a step of the Adams-Bashforth method of order 3
+   with the particle's own step lengths */
+struct RateHistory {
+  double rate = 0.0;
+  double d1   = 0.0;
+  double d2   = 0.0;
+  double span = 0.0;
+
+  // ln h(t_n + s) - ln h(t_n): the integral of r over [0, s]
+  double log_h_change(double s) const
+  {
+    return s * (rate + s * (0.5 * d1 + d2 * (s / 3.0 + 0.5 * span)));
+  }
+  // after a solve `elapsed` after the last one that gave the rate `new_rate`
+  void advance(double new_rate, double elapsed)
+  {
+    const double new_d1 = (new_rate - rate) / elapsed;
+    d2                  = span > 0.0 ? (new_d1 - d1) / (elapsed + span) : 0.0;
+    d1                  = new_d1;
+    span                = elapsed;
+    rate                = new_rate;
+  }
+};
+
+/* the starting h of a solve `elapsed` + dt after the particle's last solve, moved
+   from its h at `elapsed` (the start of this step: h of that solve itself where
+   elapsed is 0, else the h predicted for the step before) along the history; the
+   first step after a solve starts from the root that solve's Newton step points to
+   (log_h_newton = -(N - NNGB)/(h dN/dh) at its accepted h, inside the tolerance:
+   the error left in the accepted h is not carried on). The change in ln h is
+   bounded by +-bound */
+inline double predicted_h(double h, const RateHistory &history, double log_h_newton, double elapsed,
+                          double dt, double bound)
 {
-  return h * std::exp(std::max(-bound, std::min(bound, dt * (dlnh_dt + 0.5 * dt * dlnh_dt2))));
+  double change = history.log_h_change(elapsed + dt) - history.log_h_change(elapsed);
+  if (elapsed == 0.0) change += log_h_newton;
+  return h * std::exp(std::max(-bound, std::min(bound, change)));
+}
+
+// the Newton step ln h* - ln h past the accepted h of a converged solve (0 otherwise)
+inline double log_h_newton_step(const SmoothingSolution &s)
+{
+  if (s.status != SmoothingStatus::CONVERGED || !(s.sums.dmeasure > 0.0)) return 0.0;
+  return -s.residual / (s.h * s.sums.dmeasure);
 }
 
 }    // namespace SPHDI

@@ -263,7 +263,9 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
   const double dt = 0.01, shrink = 1.0 - eps * dt;
   OffsetSource compressed = cubic_lattice(1.0, 4.0, shrink);
   const double bound      = std::log1p(0.05);
-  const double predicted  = predicted_h(h, rate, 0.0, dt, bound);
+  RateHistory history;
+  history.rate           = rate;
+  const double predicted = predicted_h(h, history, 0.0, 0.0, dt, bound);
   EXPECT_NEAR(predicted / h, std::exp(-eps * dt), 1e-15);
   const Solve from_predicted = solve(CUBIC, target, compressed, predicted, 3.8, x);
   const Solve from_old       = solve(CUBIC, target, compressed, h, 3.8, x);
@@ -273,10 +275,85 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
   // prediction exp(-eps dt) is off by (eps dt)^2/2 = 1.25e-5, 3.75e-5 in N < tol
   EXPECT_NEAR(from_predicted.s.h / (shrink * h), 1.0, TOL);
   // the change of ln h is bounded, and a held h (floor, cap) has no rate
-  EXPECT_DOUBLE_EQ(predicted_h(h, -100.0, 0.0, dt, bound), h / 1.05);
+  history.rate = -100.0;
+  EXPECT_DOUBLE_EQ(predicted_h(h, history, 0.0, 0.0, dt, bound), h / 1.05);
   SmoothingSolution held = now.s;
   held.status            = SmoothingStatus::FLOOR;
   EXPECT_EQ(flow_rate_of_log_h(held, NNGB, dyt_dt), 0.0);
+}
+
+// the history of the rate: in a homologous expansion x = a(t) x0 with a = 1 + t, h
+// follows a, ln h = ln a, its rate 1/a. Given the rates at the solves, the predicted
+// change of ln h over the next step is off by O(dt^4) (order 3: halving the steps
+// divides the error by 16), with unequal steps too; the prediction of the version
+// before (the rate at the middle of the step from the last two rates, r + dt d1/2)
+// is off by O(dt^3) (a factor of 8)
+TEST(Density, PredictionOfLogHIsOfOrderThree)
+{
+  auto log_a = [](double t) {
+    return std::log1p(t);
+  };
+  auto rate = [](double t) {
+    return 1.0 / (1.0 + t);
+  };
+  const double steps[3] = {1.0, 0.7, 1.3};    // the last three steps and the next, in dt
+  auto errors           = [&](double dt, double &old_error) {
+    RateHistory history;    // the first solve: its rate, no earlier one
+    double t     = 0.0;
+    history.rate = rate(t);
+    for (double f : steps) {
+      t += f * dt;
+      history.advance(rate(t), f * dt);
+    }
+    const double next = 0.9 * dt;
+    old_error =
+        std::fabs(next * (history.rate + 0.5 * next * (rate(t) - rate(t - 1.3 * dt)) / (1.3 * dt)) -
+                            (log_a(t + next) - log_a(t)));
+    return std::fabs(history.log_h_change(next) - (log_a(t + next) - log_a(t)));
+  };
+  double old_coarse, old_fine;
+  const double coarse = errors(0.01, old_coarse), fine = errors(0.005, old_fine);
+  EXPECT_GT(coarse / fine, 14.0);
+  EXPECT_LT(coarse / fine, 18.0);
+  EXPECT_GT(old_coarse / old_fine, 7.0);
+  EXPECT_LT(old_coarse / old_fine, 9.0);
+  EXPECT_LT(coarse, 0.1 * old_coarse);
+
+  // a long step predicted in parts (a particle that is not solved for a while)
+  // moves ln h by the integral over the whole: the parts add up to round-off
+  RateHistory history;
+  history.rate    = 0.3;
+  history.d1      = -0.2;
+  history.d2      = 0.5;
+  history.span    = 0.1;
+  const double h0 = 2.0, bound = std::log1p(0.05), newton = 3.0e-5;
+  double h = h0, elapsed = 0.0;
+  for (int k = 0; k < 8; k++) {
+    h = predicted_h(h, history, newton, elapsed, 0.025, bound);
+    elapsed += 0.025;
+  }
+  // the Newton step of the last solve is taken once, in the first part
+  EXPECT_NEAR(std::log(h / h0), history.log_h_change(0.2) + newton, 1e-15);
+}
+
+// the Newton step past the accepted h points to the root: from an h accepted inside
+// the tolerance, h exp(step) has a residual smaller by orders of magnitude
+TEST(Density, NewtonStepPointsToTheRoot)
+{
+  OffsetSource src = cubic_lattice(1.0, 4.0);
+  const std::vector<double> x(src.self() + 1, 1.0);
+  const Solve exact = solve(CUBIC, {NNGB, 1e-13, 0.0, 1.9, 50}, src, 1.0, 3.8, x);
+  ASSERT_EQ(exact.s.status, SmoothingStatus::CONVERGED);
+  // accepted at the first evaluation, 2e-5 off in h (6e-5 in N: inside TOL)
+  const double start   = exact.s.h * (1.0 + 2.0e-5);
+  const Solve accepted = solve(CUBIC, {NNGB, TOL, 0.0, 1.9, 50}, src, start, 3.8, x);
+  ASSERT_EQ(accepted.s.evaluations, 1);
+  ASSERT_GT(std::fabs(accepted.s.residual), 1e-2 * TOL * NNGB);
+  const double corrected = accepted.s.h * std::exp(log_h_newton_step(accepted.s));
+  EXPECT_LT(std::fabs(corrected / exact.s.h - 1.0), 1e-3 * std::fabs(start / exact.s.h - 1.0));
+  SmoothingSolution held = accepted.s;
+  held.status            = SmoothingStatus::CAP;
+  EXPECT_EQ(log_h_newton_step(held), 0.0);
 }
 
 // the sums returned are those at the returned h, however the solve ended: converged
