@@ -206,9 +206,9 @@ void FixDISPHH::init()
   illconditioned_run.reset();
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
-  limit_growths = immediate_growths = list_builds = solves_run = 0;
-  iterations_run                                               = 0.0;
-  next_reneighbor                                              = -1;
+  limit_growths = immediate_growths = list_builds = solves_run = solves_setup = 0;
+  iterations_run = iterations_setup = 0.0;
+  next_reneighbor                   = -1;
   // the ghost atoms are valid while no atom has moved half the skin since the last
   // reneighboring: LAMMPS must check that before every step (the support list
   // tests itself, list_expired)
@@ -1068,6 +1068,10 @@ void FixDISPHH::compute_sums()
   mean_iterations = ngas > 0 ? static_cast<double>(sum_of[ITERATIONS]) / ngas : 0.0;
   iterations_run += mean_iterations;
   solves_run++;
+  if (update->setupflag) {
+    iterations_setup += mean_iterations;
+    solves_setup++;
+  }
   if (cflcheck > 0.0) check_time_step(-max_of[MINUS_COURANT]);
   check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
@@ -1205,11 +1209,16 @@ void FixDISPHH::post_run()
     utils::logmesg(lmp,
                    "Fix disph/h: {:.4g} neighbor-list entries and {:.4g} interacting pairs per "
                    "particle (last force evaluation), {} list builds, {:.4g} h iterations per "
-                   "particle and solve in {} solves; ghost cutoff 2 hcap = {:.6g} "
+                   "particle and solve in {} solves ({:.4g} in the {} solves of its steps, "
+                   "the set-up's left out); ghost cutoff 2 hcap = {:.6g} "
                    "(grown {} times in this run, {} of them within a step)\n",
                    total[0] / ngas, total[1] / ngas, builds,
                    solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run,
-                   Kernel::support * hcap, limit_growths, immediate_growths);
+                   solves_run > solves_setup
+                       ? (iterations_run - iterations_setup) / (solves_run - solves_setup)
+                       : 0.0,
+                   solves_run - solves_setup, Kernel::support * hcap, limit_growths,
+                   immediate_growths);
   if (cfl_violations > 1 && comm->me == 0)
     error->warning(FLERR,
                    "Fix disph/h: the time step exceeded cflcheck times the Courant limit "

@@ -197,6 +197,8 @@ class FixDISPHH : public Fix {
   bigint list_builds       = 0;     // builds of the support list in this run
   double iterations_run    = 0.0;    // sum over the run's solves of the mean iterations
   bigint solves_run        = 0;      // solves in this run
+  double iterations_setup  = 0.0;    // of those the setups' solves (from the given h)
+  bigint solves_setup      = 0;
   int want_signal_velocity;
   int comm_mode;
   bool lattice_checked = false;    // the perfect-lattice warning is given at the first setup
