@@ -876,13 +876,16 @@ void FixDISPHH::advance_history(int nlocal, bool in_setup)
   }
 }
 
-/* the starting point of this step's solve: h moved along the flow with the rate
-   d ln h/dt of the last solve, extrapolated to the middle of the step with its
-   change since the solve before, so that a particle in a compression or expansion
-   starts near its solution (the linearised constraint: h^D yt stays constant,
-   d ln h/dt ~ (div v)/D). Only a starting point: the solve converges to the same
-   tolerance from it. The change is bounded by the margin of the neighbor list (a
-   larger one would gather up to the cap). */
+/* the starting point of this step's solve: h moved along the flow by the integral
+   over the step of the quadratic through the rates d ln h/dt of the particle's
+   last three solves (SPHDI::RateHistory: third order in the steps; over the
+   sub-steps of a particle that is not solved, on along the same quadratic), the
+   first step after a solve from the root its Newton step points to, so that a
+   particle in a compression or expansion starts near its solution (the
+   linearised constraint: h^D yt stays constant, d ln h/dt ~ (div v)/D). Only a
+   starting point: the solve converges to the same tolerance from it. The change
+   is bounded by the margin of the neighbor list (a larger one would gather up to
+   the cap). */
 void FixDISPHH::predict_h(int nlocal)
 {
   const double dt    = update->dt;
@@ -893,8 +896,7 @@ void FixDISPHH::predict_h(int nlocal)
 #  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
 #endif
   for (int i = 0; i < nlocal; i++)
-    if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
-    {
+    if (gas(i) && h[i] > 0.0) {
       double *hist = history[i];
       h[i] = SPHDI::predicted_h(h[i], rate_history(i), hist[HISTORY_NEWTON], hist[HISTORY_ELAPSED],
                                 dt, bound);
@@ -1380,7 +1382,7 @@ void FixDISPHH::unpack_restart(int nlocal, int nth)
   // 13 values, then alpha), or of the one before alpha (those 13 only)
   const int nsaved = count == NRESTART ? NSAVED : count >= 2 + SAVED_FLAG + 1 ? SAVED_FLAG + 1 : 0;
   for (int k = 0; k < nsaved; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
-  const bool with_alpha = count == NRESTART || count == NRESTART_RATE_ONLY;
+  const bool with_alpha = count == NRESTART || count == NRESTART_BEFORE_HISTORY;
   alpha[nlocal]         = with_alpha ? extra[nlocal][m + 2 + nsaved] : ALPHA_UNSET;
   divv_prev[nlocal]     = 0.0;
 }

@@ -154,7 +154,7 @@ class FixDISPHH : public Fix {
   };
   // values per atom in an exchange (before the saved state) and in a restart file
   // (that of the version before the history: h, 13 saved values and alpha)
-  enum { NEXCHANGE = 5 + NHISTORY, NRESTART = 3 + NSAVED, NRESTART_RATE_ONLY = 16 };
+  enum { NEXCHANGE = 5 + NHISTORY, NRESTART = 3 + NSAVED, NRESTART_BEFORE_HISTORY = 16 };
   double **saved;
   // during the setup of such a run esph holds the half-step value: the end-of-step one
   bool setup_continues() const { return continuing; }
