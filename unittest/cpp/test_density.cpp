@@ -336,6 +336,58 @@ TEST(Density, PredictionOfLogHIsOfOrderThree)
   EXPECT_NEAR(std::log(h / h0), history.log_h_change(0.2) + newton, 1e-15);
 }
 
+// the same through the solve: a lattice expanding homologously, x = a(t) x0 with
+// a = 1 + t (v_ij . r_ij = r_ij^2 / a), solved to round-off at the solves' times; the
+// rates of flow_rate_of_log_h are 1/a, and the h predicted from them for the next
+// solve is off by O(dt^4), the prediction of the version before by O(dt^3)
+TEST(Density, PredictedHOfAnExpandingLatticeIsOfOrderThree)
+{
+  const SmoothingTarget exact{NNGB, 1e-13, 0.0, 3.0, 50};
+  auto solved = [&](double t, double &rate) {
+    const double a   = 1.0 + t;
+    OffsetSource src = cubic_lattice(1.0, 4.0, a);
+    const std::vector<double> x(src.self() + 1, 1.0);
+    const Solve r = solve(CUBIC, exact, src, H_ANALYTIC * a, 4.0 * a, x);
+    EXPECT_EQ(r.s.status, SmoothingStatus::CONVERGED);
+    const double h = r.s.h;
+    double dyt_dt  = 0.0;
+    for (int k = 0; k < r.cand.count; k++) {
+      const double rk = r.cand.r[k];
+      if (rk >= Kernel::support * h) continue;
+      dyt_dt +=
+          CUBIC.sigma() / ipow(h, 4) * Shape<KernelType::CUBIC>::dw(rk / h) / rk * (rk * rk / a);
+    }
+    rate = flow_rate_of_log_h(r.s, NNGB, dyt_dt);
+    EXPECT_NEAR(rate, 1.0 / a, 1e-10);
+    return std::log(h);
+  };
+  const double steps[3] = {1.0, 0.7, 1.3};
+  auto errors           = [&](double dt, double &old_error) {
+    RateHistory history;
+    double t = 0.0, rate, last_rate = 0.0;
+    double log_h = solved(t, rate);
+    history.rate = rate;
+    for (double f : steps) {
+      t += f * dt;
+      last_rate = history.rate;
+      log_h     = solved(t, rate);
+      history.advance(rate, f * dt);
+    }
+    const double next = 0.9 * dt, log_h_next = solved(t + next, rate);
+    old_error = std::fabs(
+        log_h + next * (history.rate + 0.5 * next * (history.rate - last_rate) / (1.3 * dt)) -
+        log_h_next);
+    return std::fabs(log_h + history.log_h_change(next) - log_h_next);
+  };
+  double old_coarse, old_fine;
+  const double coarse = errors(0.02, old_coarse), fine = errors(0.01, old_fine);
+  EXPECT_GT(coarse / fine, 13.0);
+  EXPECT_LT(coarse / fine, 19.0);
+  EXPECT_GT(old_coarse / old_fine, 6.5);
+  EXPECT_LT(old_coarse / old_fine, 9.5);
+  EXPECT_LT(coarse, 0.2 * old_coarse);
+}
+
 // the Newton step past the accepted h points to the root: from an h accepted inside
 // the tolerance, h exp(step) has a residual smaller by orders of magnitude
 TEST(Density, NewtonStepPointsToTheRoot)
