@@ -724,8 +724,10 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
     balsara[i]                              = 1.0;
   }
   // the history takes them once the step's solves are final (advance_history)
-  rate_now[i]                = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
-  history[i][HISTORY_NEWTON] = predict ? SPHDI::log_h_newton_step(s) : 0.0;
+  rate_now[i] = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
+  // (the Newton step where the residual is a tenth of the tolerance or more)
+  history[i][HISTORY_NEWTON] =
+      predict ? SPHDI::log_h_newton_step(s, NEWTON_STEP_RESIDUAL * tol * nngb) : 0.0;
   return s;
 }
 

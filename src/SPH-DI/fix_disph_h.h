@@ -102,6 +102,11 @@ class FixDISPHH : public Fix {
   // between the last two, the time since the last one (at the end of this step) and
   // the last solve's Newton step past its accepted h
   enum { HISTORY_D1, HISTORY_D2, HISTORY_SPAN, HISTORY_ELAPSED, HISTORY_NEWTON, NHISTORY };
+  // the Newton step is taken where |N - NNGB| >= this fraction of tol NNGB: smaller
+  // residuals add nothing to the prediction's error, and a gas that nothing moves
+  // keeps its h exactly (the step would move it by round-off, differently on
+  // different ranks)
+  static constexpr double NEWTON_STEP_RESIDUAL = 0.1;
   double **history;
   std::vector<double> rate_now;    // d ln h/dt of this step's solve (per owned atom)
   SPHDI::RateHistory rate_history(int i) const

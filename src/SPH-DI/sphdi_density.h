@@ -166,10 +166,14 @@ inline double predicted_h(double h, const RateHistory &history, double log_h_new
   return h * std::exp(std::max(-bound, std::min(bound, change)));
 }
 
-// the Newton step ln h* - ln h past the accepted h of a converged solve (0 otherwise)
-inline double log_h_newton_step(const SmoothingSolution &s)
+// the Newton step ln h* - ln h past the accepted h of a converged solve whose
+// residual |N - NNGB| is at least min_residual (0 otherwise: a residual far inside
+// the tolerance is not worth carrying, and an h that nothing moves stays as it is)
+inline double log_h_newton_step(const SmoothingSolution &s, double min_residual)
 {
-  if (s.status != SmoothingStatus::CONVERGED || !(s.sums.dmeasure > 0.0)) return 0.0;
+  if (s.status != SmoothingStatus::CONVERGED || !(s.sums.dmeasure > 0.0) ||
+      !(std::fabs(s.residual) >= min_residual))
+    return 0.0;
   return -s.residual / (s.h * s.sums.dmeasure);
 }
 

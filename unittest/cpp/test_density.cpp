@@ -401,11 +401,14 @@ TEST(Density, NewtonStepPointsToTheRoot)
   const Solve accepted = solve(CUBIC, {NNGB, TOL, 0.0, 1.9, 50}, src, start, 3.8, x);
   ASSERT_EQ(accepted.s.evaluations, 1);
   ASSERT_GT(std::fabs(accepted.s.residual), 1e-2 * TOL * NNGB);
-  const double corrected = accepted.s.h * std::exp(log_h_newton_step(accepted.s));
+  const double residual  = std::fabs(accepted.s.residual);
+  const double corrected = accepted.s.h * std::exp(log_h_newton_step(accepted.s, 0.1 * residual));
   EXPECT_LT(std::fabs(corrected / exact.s.h - 1.0), 1e-3 * std::fabs(start / exact.s.h - 1.0));
+  // a residual below the threshold, or an h held, is not stepped past
+  EXPECT_EQ(log_h_newton_step(accepted.s, 2.0 * residual), 0.0);
   SmoothingSolution held = accepted.s;
   held.status            = SmoothingStatus::CAP;
-  EXPECT_EQ(log_h_newton_step(held), 0.0);
+  EXPECT_EQ(log_h_newton_step(held, 0.0), 0.0);
 }
 
 // the sums returned are those at the returned h, however the solve ended: converged

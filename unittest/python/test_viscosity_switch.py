@@ -192,12 +192,8 @@ def test_alpha_decays_at_a_static_contact(switch, start):
     after = S.state(lmp)
     lmp.close()
     assert np.abs(after["v"]).max() < 1e-10 * st["c"].min()
-    # the first step starts each h from the root the set-up's Newton step points to
-    # (fix disph/h predict): h moves once, inside the tolerance (tol 1e-4 on N, a
-    # third of it on h), and then stays; the decay is that at the h held
-    assert np.abs(after["h"] / st["h"] - 1).max() <= 1e-4 / 3
-    expect = amin + (alpha0 - amin) * np.exp(-steps * dt * decay_constant(switch, after["c"], after["h"],
-                                                                       after["signal_velocity"]))
+    expect = amin + (alpha0 - amin) * np.exp(-steps * dt * decay_constant(switch, st["c"], st["h"],
+                                                                       st["signal_velocity"]))
     assert np.allclose(alpha, expect, rtol=1e-10)
     assert alpha.max() < amin + 0.1 * (amax - amin)    # 3 tau: near alpha_min
 
