@@ -166,7 +166,13 @@ bool FixDISPHKDK::parse_keyword(const std::string &kw, const char *val, bool wit
 
 void FixDISPHKDK::grow_arrays(int nmax)
 {
+  // the new rows zeroed: the drift reads FLONG (times 0 without kspace sync), and
+  // uninitialised memory there can be a NaN that 0 times it keeps
+  const int old = state ? grown : 0;
   memory->grow(state, nmax, NSTATE, "disph/kdk:state");
+  for (int i = old; i < nmax; i++)
+    for (int k = 0; k < NSTATE; k++) state[i][k] = 0.0;
+  grown      = nmax;
   array_atom = state;
 }
 

@@ -173,6 +173,7 @@ class FixDISPHKDK : public Fix {
   double too_deep_run;                  // particle-steps clamped to the deepest bin, this run
   int deepest;                          // the deepest bin occupied
   double **state;                       // per atom, NSTATE columns
+  int grown = 0;                        // rows of state allocated (the new ones are zeroed)
   std::vector<double> wanted;           // dt each synchronised particle wants
   bool callbacks;                       // the atom callbacks are registered
   // the limiter's bins of owned and ghost atoms (at least the bin of each), and the
