@@ -888,7 +888,8 @@ void FixDISPHH::compute_sums()
   enum { CAPPED, NONCONVERGED, ITERATIONS, ILLCONDITIONED, NSUM };
   double max_of[NMAX];
   bigint sum_of[NSUM];
-  int nlocal = 0;
+  int nlocal          = 0;
+  const int dimension = domain->dimension;
   for (int growth = 0;; growth++) {
     grow_step_arrays();
     grow_owned(atom->nlocal);    // (a reneighboring of the last pass may have brought atoms)
@@ -939,15 +940,21 @@ void FixDISPHH::compute_sums()
         for (int i = 0; i < nlocal; i++) {
           if (!gas(i)) continue;
           // an inactive particle keeps the sums of its last solve and the h predicted
-          // along the flow
+          // along the flow; its y and number density are predicted with that h (the
+          // constraint: h^D n stays constant), as GADGET and SWIFT predict the
+          // density of their inactive particles: kept at the h of the solve, they
+          // would lag a compression or an expansion by up to a whole step
           if (integrator && !integrator->is_active(i)) {
-            const double *kept = integrator->kept_sums(i);
-            y[i]               = kept[0];
-            grad_h_factor[i]   = kept[1];
-            balsara[i]         = kept[2];
-            number_density[i]  = kept[3];
-            signal_velocity[i] = kept[4];
-            dlnh_dt[i]         = kept[5];
+            const double *kept    = integrator->kept_sums(i);
+            const double compress = SPHDI::ipow(kept[6] / h[i], dimension);
+            y[i]                  = kept[0] * compress;
+            grad_h_factor[i]      = kept[1];
+            balsara[i]            = kept[2];
+            number_density[i]     = kept[3] * compress;
+            signal_velocity[i]    = kept[4];
+            dlnh_dt[i]            = kept[5];
+            atom->rho[i] = pair->scheme().mass_density(y[i], pair->mass_of(i), atom->esph[i],
+                                                       pair->gamma_of(atom->type[i]));
             continue;
           }
           const SPHDI::SmoothingSolution s = solve_h(i, settings, source, thread_candidates[c]);
@@ -1047,6 +1054,7 @@ void FixDISPHH::compute_sums()
     kept[3]      = number_density[i];
     kept[4]      = signal_velocity[i];
     kept[5]      = dlnh_dt[i];
+    kept[6]      = h[i];
   }
   comm_mode = COMM_SUMS;
   comm->forward_comm(this, sums_per_atom());

@@ -68,7 +68,8 @@ class FixDISPHKDK : public Fix {
   // (canonical) velocity, the force and energy rate of the start of the step, the
   // kicked energy, and (forces active) fix disph/h's sums of the particle's last
   // solve, which an inactive particle keeps: y, the grad-h factor, the Balsara
-  // factor, the number density, the signal velocity and the rate of h
+  // factor, the number density, the signal velocity, the rate of h, and the h
+  // they belong to (y and the number density are predicted from it, ~ h^-D)
   enum {
     BIN,
     KICKED,
@@ -79,7 +80,7 @@ class FixDISPHKDK : public Fix {
     DESPH = F + 3,
     EKICK,
     SUMS,
-    NSUMS  = 6,
+    NSUMS  = 7,
     FLONG  = SUMS + NSUMS,    // kspace sync: the kspace force of the last full synchronisation
     NSTATE = FLONG + 3
   };

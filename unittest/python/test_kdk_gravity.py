@@ -241,8 +241,8 @@ def test_evrard_with_bins_and_forces_active_follows_one_step_for_all(tmp_path):
     """The Evrard collapse (533 particles, SSPH, direct gravity, t = 0.8, infall
     at about 0.8 of the free-fall speed) with fix disph/kdk: bins 8 limiter 2
     forces active against one step for all. Measured: 0.57 of the
-    particle-updates, energy error 7.9e-3 against 1.9e-3, shell profiles within
-    2.6 % (density), 1.3 % (entropic function), 0.008 (radial velocity)."""
+    particle-updates, energy error 6.2e-3 against 1.9e-3, shell profiles within
+    2.1 % (density), 1.0 % (entropic function), 0.008 (radial velocity)."""
     from sphdi import analysis
     from sphdi import gravity as gv
 
@@ -267,6 +267,48 @@ def test_evrard_with_bins_and_forces_active_follows_one_step_for_all(tmp_path):
     assert np.abs(b["rho"] / g["rho"] - 1).max() < 0.05
     assert np.abs(b["A"] / g["A"] - 1).max() < 0.03
     assert np.abs(b["vr"] - g["vr"]).max() < 0.02
+
+
+def test_inactive_particles_follow_the_compression_with_forces_active(tmp_path):
+    """forces active: an inactive particle keeps the sums of its last solve, but its
+    density is predicted with its h (n h^3 constant), not kept at the h of the solve.
+    The Evrard collapse (533 particles, SSPH, bins 8 limiter 2) after 12 sub-steps
+    with forces active against forces all (which solves every particle at every
+    sub-step). Measured: median density difference 9.7e-3 (inactive particles) and
+    4.9e-4 (active ones); with the density kept at the solve's h it was 6.2e-2 and
+    0.12 (the forces the active particles got from stale neighbors had moved the
+    runs apart), and the energy error of the collapse at 2181 particles fell at
+    first order with the step (6.4e-3, 2.1e-3, 7.7e-4 at cfl 0.3, 0.15, 0.075)
+    where forces all falls at second order (4.1e-3, 8.9e-4, 2.1e-4)."""
+    from sphdi import gravity as gv
+    from sphdi import lammps_data
+    from sphdi.scenes.evrard import evrard
+
+    final = {}
+    for forces in ("all", "active"):
+        directory = tmp_path / forces
+        directory.mkdir()
+        scene = evrard(500, seed=1, box_half=8.0)
+        lammps_data.write_data(str(directory / "evrard.data"), scene, "Evrard collapse",
+                               atom_style="hybrid sph charge")
+        text = gv.evrard_input("ssph", n=scene.n, box_half=8.0, softening=0.12, t_end=0.8,
+                               gravity="direct", integrator=f"bins 8 limiter 2 forces {forces}",
+                               thermo_every=1000)
+        assert "run 100000000 post no" in text
+        text = text.replace("run 100000000 post no", "run 12 post no").replace(
+            "write_dump all custom final.dump id", "write_dump all custom final.dump id f_integrate[4]")
+        lmp_mpi(1, text, str(directory))
+        final[forces] = read_last_dump(directory / "final.dump")
+    every, only = final["all"], final["active"]
+    # active: just began a step (at the present tick) in either run
+    began = [f["f_integrate[4]"] for f in (every, only)]
+    active = (began[0] == began[0].max()) | (began[1] == began[1].max())
+    assert 50 < np.count_nonzero(~active) and 50 < np.count_nonzero(active)
+    diff = np.abs(only["rho"] / every["rho"] - 1.0)
+    print(f"median density difference: inactive {np.median(diff[~active]):.2e}, active "
+          f"{np.median(diff[active]):.2e}")
+    assert np.median(diff[~active]) < 2e-2
+    assert np.median(diff[active]) < 3e-3
 
 
 def test_kspace_sync_with_one_step_for_all_is_the_substep_run_with_gas(tmp_path):
