@@ -73,6 +73,7 @@ validate: plugin
 	$(PY) -m sphdi.timebins_study --n 40 --out out/timebins
 	$(PY) -m sphdi.gravity evrard --n 10000 --t 0.8 --schemes ssph --integrator "" --out out/gravity_kdk
 	$(PY) -m sphdi.gravity evrard --n 10000 --t 0.8 --schemes ssph --integrator "bins 8 limiter 2 forces active" --out out/gravity_bins
+	$(PY) -m sphdi.gravity evrard --n 10000 --t 0.8 --schemes ssph --cfl 0.1 --integrator "bins 8 limiter 2 forces active" --out out/gravity_bins_cfl01
 	$(PY) -m sphdi linear-growth --n 64 --out out/linear_growth
 	$(PY) -m sphdi pancake --n 64 128 256 --out out/pancake --figure doc/figures/cosmology/pancake.png
 	$(PY) -m sphdi pancake --n 64 128 256 --formulation disph --exponent 0.1 --out out/pancake_k0.1

@@ -472,6 +472,8 @@ def parser():
     e.add_argument("--schemes", default="disph,ssph", help="comma-separated schemes of pair disph (default disph,ssph)")
     e.add_argument("--np", type=int, default=1, help="MPI ranks")
     e.add_argument("--executable", default=None, help="LAMMPS binary (default: this lmp)")
+    e.add_argument("--cfl", type=float, default=0.3,
+                   help="Courant number of fix disph/dt or fix disph/kdk (default 0.3)")
     e.add_argument("--dt-keywords", default="", help="extra keywords of fix disph/dt")
     e.add_argument("--integrator", default=None,
                    help="fix disph/kdk with these keywords instead of fix sph + fix disph/dt "
@@ -509,7 +511,7 @@ def main(argv=None):
             th = run_evrard(os.path.join(args.out, f"evrard_{scheme}"), n=args.n, scheme=scheme,
                             nprocs=args.np, executable=args.executable, softening=soft,
                             t_end=args.t, gravity=args.gravity, dt_keywords=args.dt_keywords,
-                            integrator=args.integrator)
+                            integrator=args.integrator, cfl=args.cfl)
             results[scheme] = th
             print(f"{scheme}: N = {th['n']}, {int(th['step'][-1])} steps, wall {th['wall']:.0f} s, "
                   f"energy drift {100 * analysis.energy_error(th):.3f}%, max compression at t = "

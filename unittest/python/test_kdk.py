@@ -328,13 +328,13 @@ def test_sedov_blast_with_bins_and_limiter_matches_one_step_for_a_fifth_of_the_w
 def test_forces_for_the_active_particles_only(hot_spot, tmp_path):
     """forces active: pairs of two inactive particles are skipped, a pair with one
     active particle gives the force and the energy rate to that one only, fix
-    disph/h solves the active particles only (the others keep their sums and the h
-    predicted along the flow). Momentum and energy are then conserved to the order
+    disph/h solves the active particles only (the others keep their sums, with the
+    h predicted along the flow and the density predicted with it). Momentum and energy are then conserved to the order
     of the scheme only; the state stays within the difference that time bins make
     anyway. Measured on the hot spot to t = 0.05 (bins 6, limiter 1): largest
-    position difference from forces all 1.8e-3 (forces all against one step for
-    all: 4.8e-3), energy error 9.1e-4 (forces all 2.8e-3, one step 2.3e-3),
-    momentum error 8.7e-4 (forces all 3.4e-4). With bins 0 every particle is
+    position difference from forces all 1.7e-3 (forces all against one step for
+    all: 4.8e-3), energy error 6.6e-4 (forces all 2.8e-3, one step 2.3e-3),
+    momentum error 8.0e-4 (forces all 3.4e-4). With bins 0 every particle is
     active: the run of forces all."""
     out, err = {}, {}
     for name, integrate in (("all", "bins 6 limiter 1"), ("active", "bins 6 limiter 1 forces active"),
