@@ -8,7 +8,8 @@
   (pair grav/long sets the charges).
   atom_style sph has per-type masses, so every particle of a type must have the
   same mass (Masses section); velocities go to the Velocities section.
-* :func:`read_dump`: text dumps written by ``dump custom`` (any columns).
+* :func:`read_dump`: dumps written by ``dump custom`` (any columns): text (plain
+  or .gz) or LAMMPS' binary format (a file name ending in .bin).
 """
 
 import gzip
@@ -127,7 +128,8 @@ def read_data(path):
 
 
 def read_dump(path):
-    """Parse a LAMMPS text dump (``dump custom``/``atom``; plain or .gz).
+    """Parse a LAMMPS dump (``dump custom``/``atom``): text, plain or .gz, or
+    binary (``dump custom`` to a file whose name ends in .bin).
 
     Returns a list with one dict per snapshot: ``timestep`` (int), ``time``
     (float, if the dump has ``ITEM: TIME``, else None), ``natoms``, ``box``
@@ -139,6 +141,8 @@ def read_dump(path):
     name in the dump's header, i.e. the one ``dump_modify colname`` gave it
     (the dumps of :mod:`sphdi.run` name h, n, P, rho and u so).
     """
+    if str(path).endswith(".bin"):
+        return _read_binary_dump(path)
     with _open_text(path) as f:
         lines = f.read().splitlines()
     snapshots, i, snap, time = [], 0, None, None
@@ -178,11 +182,84 @@ def read_dump(path):
                         snap[name] = col.astype(float)
                     except ValueError:
                         snap[name] = col
-            if "id" in snap:
-                order = np.argsort(snap["id"], kind="stable")
-                for name in names:
-                    snap[name] = snap[name][order]
+            _sort_by_id(snap)
         else:
             # Unknown item (e.g. UNITS): its value is on the next line.
             i += 1
+    return snapshots
+
+
+def _sort_by_id(snap):
+    if "id" in snap:
+        order = np.argsort(snap["id"], kind="stable")
+        for name in snap["columns"]:
+            snap[name] = snap[name][order]
+
+
+# the binary dump of dump custom (LAMMPS' DumpCustom::header_binary and
+# write_binary): per snapshot a magic string behind its negated length, the
+# endianness and format revision, the step, the atom count, the box (bounds, and
+# the tilt factors of a triclinic box), the number of columns, the unit style
+# (length 0: none), whether a time follows, the column names, then the blocks of
+# the writing processors, each its count of doubles and those doubles
+_BINARY_MAGIC = b"DUMPCUSTOM"
+_BOUNDARY = "pfsm"    # LAMMPS' boundary codes 0-3
+
+
+def _read_binary_dump(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    pos, snapshots = 0, []
+
+    def take(fmt_dtype, count=1):
+        nonlocal pos
+        dtype = np.dtype(fmt_dtype)
+        if pos + dtype.itemsize * count > len(data):
+            raise ValueError(f"{path}: binary dump ends inside a snapshot (byte {pos} of {len(data)})")
+        values = np.frombuffer(data, dtype=dtype, count=count, offset=pos)
+        pos += dtype.itemsize * count
+        return values
+
+    def text(length):
+        nonlocal pos
+        value = data[pos:pos + length].decode()
+        pos += length
+        return value
+
+    while pos < len(data):
+        marker = int(take("<i8")[0])
+        if marker >= 0 or text(-marker).encode() != _BINARY_MAGIC:
+            raise ValueError(f"{path}: not a LAMMPS binary dump custom file of the current format "
+                             f"(no {_BINARY_MAGIC.decode()} header at byte {pos})")
+        endian, _revision = take("<i4", 2)
+        if endian != 1:
+            raise ValueError(f"{path}: binary dump of another byte order (endian flag {endian})")
+        step, natoms = (int(v) for v in take("<i8", 2))
+        triclinic = int(take("<i4")[0])
+        if triclinic not in (0, 1):
+            raise ValueError(f"{path}: general triclinic boxes are not read (flag {triclinic})")
+        boundary = take("<i4", 6)
+        bounds = take("<f8", 9 if triclinic else 6)
+        flags = " ".join(_BOUNDARY[boundary[2 * k]] + _BOUNDARY[boundary[2 * k + 1]] for k in range(3))
+        if triclinic:
+            box = np.column_stack([bounds[:6].reshape(3, 2), bounds[6:]])
+            flags = "xy xz yz " + flags
+        else:
+            box = bounds.reshape(3, 2).copy()
+        nfield = int(take("<i4")[0])
+        unit_length = int(take("<i4")[0])
+        if unit_length:
+            text(unit_length)
+        time = float(take("<f8")[0]) if take("u1")[0] else None
+        names = text(int(take("<i4")[0])).split()
+        if len(names) != nfield:
+            raise ValueError(f"{path}: {len(names)} column names for {nfield} columns")
+        blocks = [take("<f8", int(take("<i4")[0])) for _ in range(int(take("<i4")[0]))]
+        table = np.concatenate(blocks).reshape(natoms, nfield) if blocks else np.empty((0, nfield))
+        snap = {"timestep": step, "time": time, "natoms": natoms, "box": box, "box_flags": flags,
+                "columns": names}
+        for k, name in enumerate(names):
+            snap[name] = table[:, k].astype(np.int64) if name in _INTEGER_COLUMNS else table[:, k].copy()
+        _sort_by_id(snap)
+        snapshots.append(snap)
     return snapshots

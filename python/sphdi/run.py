@@ -281,12 +281,14 @@ neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
     if options.extra_columns:
         columns += f" {options.extra_columns}"
     colnames = " ".join(f"colname {ref} {name}" for ref, name in zip(references, NAMED))
-    # buffer no: each row written as it is formatted, not the text of all kept first
-    modify = f"format float %.10g time yes buffer no {colnames}"
+    # LAMMPS' binary dumps (file names ending in .bin): the doubles as they are,
+    # written without formatting, which took 8 % of a step of the bench's run with a
+    # snapshot every 10 steps as text (sphdi.lammps_data.read_dump reads both forms)
+    modify = f"time yes {colnames}"
     if not times:   # the snapshot at t = 0 only
         return text + f"run 0 post no\nwrite_dump all custom {INITIAL_DUMP} {columns} modify {modify}\n"
     # one continuous run: its dump writes the snapshot at t = 0 at the run's set-up
-    # (dump.t.0); fix disph/dt (pair disph) ends a step on every multiple of the dump
+    # (dump.t.0.bin); fix disph/dt (pair disph) ends a step on every multiple of the dump
     # interval, so each snapshot is at its time exactly (sph/idealgas, with a fixed
     # step, dumps on the first step at or after it: the dump's TIME says when).  Fix
     # disph/dt's tend ends the run on the last output time and prints the thermo row
@@ -295,7 +297,7 @@ neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
     steps = options.steps or 100000000
     if scheme == "sph/idealgas":
         steps = min(steps, steps_to(t_end, idealgas_timestep(scene, options)))
-    text += f"""dump snap all custom 1 dump.t.* {columns}
+    text += f"""dump snap all custom 1 {TIME_DUMPS} {columns}
 dump_modify snap every/time {_num(output_interval(times))} {modify}
 run {steps}
 """
@@ -696,7 +698,9 @@ def read_back(workdir, scheme, times, wall, strict=True):
 
 # the snapshot at t = 0: written by the run's time dump at its set-up, or (an input
 # without output times) by write_dump
-INITIAL_DUMP, INITIAL_TIME_DUMP = "dump.0", "dump.t.0"
+INITIAL_DUMP, INITIAL_TIME_DUMP = "dump.0.bin", "dump.t.0.bin"
+# the time dumps: dump.t.<step>.bin
+TIME_DUMPS = "dump.t.*.bin"
 
 
 def initial_dump(workdir):
@@ -705,7 +709,7 @@ def initial_dump(workdir):
 
 
 def snapshots_at(workdir, times, strict=True):
-    """The first snapshot of the time dumps (dump.t.<step>) at or after each output
+    """The first snapshot of the time dumps (dump.t.<step>.bin) at or after each output
     time; each carries the name of its file under "file".  A missing time is an
     error, or (strict False) ends the list."""
     dumped = []

@@ -81,10 +81,10 @@ def test_snapshots_carry_the_named_quantities(scheme, tmp_path):
     snap = result.snapshots[0]
     assert [c for c in snap["columns"] if c in run.NAMED] == list(run.NAMED)
     mass = scene.mass[0]
-    rtol = 1e-9     # the dump's %.10g
+    rtol = 2e-16    # the binary dump holds the doubles: u = esph / m etc. to an ulp
     np.testing.assert_allclose(snap["u"], snap["c_e"] / mass, rtol=rtol)
     np.testing.assert_allclose(snap["rho"], snap["c_rho"], rtol=rtol)
-    np.testing.assert_allclose(snap["P"], (scene.gamma - 1) * snap["rho"] * snap["u"], rtol=3 * rtol)
+    np.testing.assert_allclose(snap["P"], (scene.gamma - 1) * snap["rho"] * snap["u"], rtol=4 * rtol)
     if scheme == "sph/idealgas":
         np.testing.assert_allclose(snap["n"], snap["rho"] / mass, rtol=rtol)
         cut = run.idealgas_cutoffs(scene, 20)[1]
@@ -94,6 +94,6 @@ def test_snapshots_carry_the_named_quantities(scheme, tmp_path):
     x = np.c_[snap["x"], snap["y"], snap["z"]]
     r = ref.evaluate(x, np.zeros_like(x), np.full(scene.n, mass), snap["c_e"], np.full(scene.n, scene.gamma),
                      snap["h"], 2, lengths, (True,) * 3, scheme)
-    np.testing.assert_allclose(snap["n"], r["number_density"], rtol=1e-7)
-    np.testing.assert_allclose(snap["rho"], r["rho"], rtol=1e-7)
-    np.testing.assert_allclose(snap["P"], r["P"], rtol=1e-7)
+    np.testing.assert_allclose(snap["n"], r["number_density"], rtol=1e-12)
+    np.testing.assert_allclose(snap["rho"], r["rho"], rtol=1e-12)
+    np.testing.assert_allclose(snap["P"], r["P"], rtol=1e-12)

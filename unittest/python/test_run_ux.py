@@ -95,7 +95,7 @@ def test_python_m_sphdi_run_a_scene_then_its_input_script(tmp_path):
            "--t", "0.05", "0.1", "--out", str(out), "--no-progress"]
     done = subprocess.run(cmd, capture_output=True, text=True, check=True)
     assert "uniform disph: 64 particles" in done.stdout
-    assert {"scene.data", "in.run", "log.lammps", "dump.t.0"} <= set(os.listdir(out))
+    assert {"scene.data", "in.run", "log.lammps", "dump.t.0.bin"} <= set(os.listdir(out))
     dumps = [lammps_data.read_dump(out / name)[0] for name in os.listdir(out) if name.startswith("dump.t.")]
     assert sorted(round(d["time"], 12) for d in dumps) == [0.0, 0.05, 0.1]
     for d in dumps:   # a gas at rest in pressure equilibrium stays at rest

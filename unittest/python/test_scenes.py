@@ -259,3 +259,53 @@ def test_read_dump(tmp_path):
         assert list(snap["element"]) == ["H", "H", "H"]
         assert snap["box"].shape == (3, 2) and snap["box_flags"] == "pp pp pp"
         assert snap["columns"] == ["id", "type", "x", "y", "z", "c_rho[1]", "element"]
+
+
+@pytest.mark.parametrize("nprocs,triclinic", [(1, False), (2, False), (2, True)])
+def test_binary_dump_reads_as_the_text_dump_of_the_same_state(tmp_path, nprocs, triclinic):
+    """LAMMPS writes one state as a binary dump (one block per rank) and as text
+    with 17 digits: read_dump gives the same snapshots, every double exactly,
+    with the time, the box (a triclinic one with its tilt factors), the boundary
+    flags, the column names given by colname and integer ids sorted."""
+    from mpi_run import lmp_mpi
+
+    region = "prism 0 2 0 1 -0.5 0.5 0.3 0.1 -0.2" if triclinic else "block 0 2 0 1 -0.5 0.5"
+    columns = "id type x y z vx c_ke"
+    script = f"""units lj
+boundary p p f
+region box {region}
+create_box 2 box
+create_atoms 1 random 37 4871 box
+create_atoms 2 random 11 913 box
+mass * 1.0
+velocity all create 1.3 2297
+compute ke all ke/atom
+timestep 0.0123
+run 3
+write_dump all custom state.txt {columns} modify time yes colname c_ke kinetic format float %.17g
+write_dump all custom state.bin {columns} modify time yes colname c_ke kinetic
+"""
+    lmp_mpi(nprocs, script, str(tmp_path))
+    text, binary = (lammps_data.read_dump(tmp_path / name) for name in ("state.txt", "state.bin"))
+    assert len(text) == len(binary) == 1
+    t, b = text[0], binary[0]
+    assert b["columns"] == t["columns"] == ["id", "type", "x", "y", "z", "vx", "kinetic"]
+    assert (b["timestep"], b["natoms"], b["box_flags"]) == (t["timestep"], t["natoms"], t["box_flags"]) == (
+        3, 48, ("xy xz yz " if triclinic else "") + "pp pp ff")
+    assert b["time"] == t["time"] == pytest.approx(3 * 0.0123, rel=1e-15)
+    np.testing.assert_array_equal(b["box"], t["box"])
+    assert b["box"].shape == ((3, 3) if triclinic else (3, 2))
+    for name in t["columns"]:
+        assert b[name].dtype == t[name].dtype, name
+        np.testing.assert_array_equal(b[name], t[name], err_msg=name)
+    np.testing.assert_array_equal(b["id"], np.arange(1, 49))
+
+
+def test_binary_dump_cut_short_names_the_file(tmp_path):
+    path = tmp_path / "cut.bin"
+    path.write_bytes(np.array([-10], dtype="<i8").tobytes() + b"DUMPCUSTOM" + np.array([1, 2], dtype="<i4").tobytes())
+    with pytest.raises(ValueError, match="cut.bin: binary dump ends inside a snapshot"):
+        lammps_data.read_dump(path)
+    path.write_bytes(b"ITEM: TIMESTEP\n")
+    with pytest.raises(ValueError, match="not a LAMMPS binary dump"):
+        lammps_data.read_dump(path)
