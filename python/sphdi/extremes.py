@@ -436,6 +436,10 @@ def _settled(dimension, n):
         return scenes.uniform(n=n, dimension=dimension, lattice_kind="hex", jitter=0.05), "jittered lattice"
 
 
+# the snapshot after the steps of steps_script (binary, as the run layer's)
+FINAL_DUMP = "dump.1.bin"
+
+
 def steps_script(scene, scheme, steps, options=None, pair_extra="", timestep=None, thermo_every=100,
                  fix_h_extra=""):
     """An input that runs a fixed number of steps (dumps before and after)."""
@@ -443,12 +447,12 @@ def steps_script(scene, scheme, steps, options=None, pair_extra="", timestep=Non
     text = case_script(scene, scheme, [], options, fix_h_extra=fix_h_extra, timestep=timestep,
                        pair_extra=pair_extra)
     cols = COLUMNS + " " + EXTRA_COLUMNS
-    return text + f"run {int(steps)}\nwrite_dump all custom dump.1 {cols} modify format float %.10g\n"
+    return text + f"run {int(steps)}\nwrite_dump all custom {FINAL_DUMP} {cols}\n"
 
 
 def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timestep=None, timeout=3600,
               thermo_every=100, fix_h_extra="", cache=None):
-    """Run ``steps`` steps (dump.0 before, dump.1 after); like :func:`run_case`."""
+    """Run ``steps`` steps (run.INITIAL_DUMP before, FINAL_DUMP after); like :func:`run_case`."""
     script = steps_script(scene, scheme, steps, options, pair_extra, timestep, thermo_every, fix_h_extra)
     return _launch(scene, script, workdir, 1, timeout, None, cache)
 
@@ -456,7 +460,7 @@ def run_steps(scene, scheme, steps, workdir, options=None, pair_extra="", timest
 def _launch(scene, script, workdir, nprocs, timeout, times, cache):
     """Run ``script`` on ``scene`` in ``workdir`` (:func:`sphdi.run.run_script`);
     collect what it wrote: the snapshots at t = 0 and at ``times``, or (``times``
-    None) dump.0 and dump.1."""
+    None) run.INITIAL_DUMP and FINAL_DUMP."""
     os.makedirs(workdir, exist_ok=True)
     lammps_data.write_data(os.path.join(workdir, "scene.data"), scene)
     process = run.run_script(script, workdir, cache=cache, stale=("fix_h.txt",), nprocs=nprocs,
@@ -466,7 +470,7 @@ def _launch(scene, script, workdir, nprocs, timeout, times, cache):
     lines = (log + "\n" + (process.error or "") + "\n" + process.output).splitlines()
     errors = [line.strip() for line in lines if line.lstrip().startswith("ERROR")]
     warnings = sorted({line.strip() for line in log.splitlines() if line.lstrip().startswith("WARNING")})
-    names = ("dump.0", "dump.1") if times is None else (run.initial_dump(workdir),)
+    names = (run.INITIAL_DUMP, FINAL_DUMP) if times is None else (run.initial_dump(workdir),)
     snapshots = [lammps_data.read_dump(os.path.join(workdir, name))[0]
                  for name in names if os.path.exists(os.path.join(workdir, name))]
     if times is not None:  # a run that stopped early has the snapshots it wrote
