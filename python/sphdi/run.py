@@ -288,20 +288,16 @@ neigh_modify every 1 delay 0 check yes{_neigh_keywords(scene, options)}
     # one continuous run: its dump writes the snapshot at t = 0 at the run's set-up
     # (dump.t.0); fix disph/dt (pair disph) ends a step on every multiple of the dump
     # interval, so each snapshot is at its time exactly (sph/idealgas, with a fixed
-    # step, dumps on the first step at or after it: the dump's TIME says when).  Fix
-    # disph/dt's tend ends the run on the last output time and prints the thermo row
-    # of that step; sph/idealgas runs the steps that reach it; fix disph/kdk's tend
-    # ends the run without that row: a run 0 after it logs it
+    # step, dumps on the first step at or after it: the dump's TIME says when).  The
+    # tend of fix disph/dt and of fix disph/kdk ends the run on the last output time
+    # and prints the thermo row of that step; sph/idealgas runs the steps that reach it
     steps = options.steps or 100000000
     if scheme == "sph/idealgas":
         steps = min(steps, steps_to(t_end, idealgas_timestep(scene, options)))
-    text += f"""dump snap all custom 1 dump.t.* {columns}
+    return text + f"""dump snap all custom 1 dump.t.* {columns}
 dump_modify snap every/time {_num(output_interval(times))} {modify}
 run {steps}
 """
-    if scheme in ("disph", "ssph") and options.integrator is not None:
-        text += "undump snap\nrun 0 post no\n"
-    return text
 
 
 # the per-particle quantities every snapshot carries by name (dump_modify colname):
@@ -384,6 +380,20 @@ def parse_thermo(log_text, names=THERMO_NAMES):
         return {}
     data = np.array(rows)
     return {n: data[:, k] for k, n in enumerate(names)}
+
+
+def loop_times(log_text):
+    """(wall, CPU) seconds of the run loops of a LAMMPS log, summed over its runs:
+    LAMMPS' "Loop time" and, from its "% CPU use" (the mean over the ranks of CPU
+    over wall time), the CPU time of all ranks; CPU None when a run printed no
+    summary (``run N post no``)."""
+    wall, cpu = 0.0, 0.0
+    for m in re.finditer(r"Loop time of ([0-9.eE+-]+) on (\d+) procs.*((?:\n.*){3})", log_text):
+        loop = float(m.group(1))
+        wall += loop
+        use = re.search(r"^([0-9.]+)% CPU use", m.group(3), re.M)
+        cpu = None if use is None or cpu is None else cpu + loop * int(m.group(2)) * float(use.group(1)) / 100.0
+    return wall, cpu
 
 
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")

@@ -335,6 +335,7 @@ void FixDISPHKDK::setup(int)
   next = static_cast<IntTime>(glo);
   set_dt(time_span(now, next));
   substep_planned(now, next);
+  energies_at_end();
 }
 
 /* the step particle i wants now: the CFL limit of fix disph/h (the one Courant
@@ -445,7 +446,7 @@ void FixDISPHKDK::schedule()
   set_dt(time_span(now, next));
   substep_planned(now, next);
   kick_cache.clear();    // the factors of a derived style may depend on the plan
-  if (landing && next == TICKS) thermo_at_end();
+  energies_at_end();
 }
 
 /* Saitoh & Makino (2009): no particle's step more than 2^levels times that of a
@@ -738,6 +739,7 @@ void FixDISPHKDK::end_of_step()
       update->atimestep = update->ntimestep;
       report_end(false);
       stop_run();
+      thermo_at_end();
       return;
     }
   }
@@ -766,16 +768,23 @@ void FixDISPHKDK::set_dt(double dt)
   output->reset_dt();
 }
 
-/* the run ends after the coming step: a thermo line for it (LAMMPS would print
-   the last one at the last step of the run command), with its energies tallied */
+/* the coming sub-step ends the run on tend: its energies are tallied for the thermo
+   row thermo_at_end gives it (also when it is the first step of a run: LAMMPS'
+   output set-up, after the fixes' set-up, resets the thermo schedule but keeps the
+   steps of the computes) */
+void FixDISPHKDK::energies_at_end()
+{
+  if (landing && next == TICKS) modify->addstep_compute(update->ntimestep + 1);
+}
+
+/* this step ended the run on tend: it prints its thermo row, as the last step of a
+   run that ends on its step count does (its energy computes were scheduled for it
+   when it was planned: energies_at_end); end_of_step comes before LAMMPS' output of
+   the step */
 void FixDISPHKDK::thermo_at_end()
 {
-  const bigint last = update->ntimestep + 1;
-  if (output->next_thermo > last) {
-    output->next_thermo = last;
-    output->next        = std::min(output->next, last);
-    modify->addstep_compute(last);
-  }
+  output->next_thermo = update->ntimestep;
+  output->next        = std::min(output->next, output->next_thermo);
 }
 
 /* end the run after this step, as fix halt does (the timeout flag of the run loop) */

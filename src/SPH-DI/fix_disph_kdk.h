@@ -192,6 +192,7 @@ class FixDISPHKDK : public Fix {
   void limit_by_pushing();
   void wake(int i, int k);
   void set_dt(double dt);
+  void energies_at_end();
   void thermo_at_end();
   void stop_run();
   double mass(int i) const;

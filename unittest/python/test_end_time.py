@@ -1,19 +1,26 @@
 """fix disph/dt tend T: the steps are shortened so that one ends on T, and the run
-stops there, whatever its step count, with and without time-based dumps."""
+stops there, whatever its step count, with and without time-based dumps; the step
+on T (of fix disph/dt and of fix disph/kdk) prints the thermo row of the run's end."""
 import numpy as np
 import pytest
 
 import sph_setup as S
 
 
-def gas(tend_keywords, tmp_path):
+def gas(tend_keywords, tmp_path, integrator=None):
+    """The random gas with fix disph/dt ``tend_keywords``, or (``integrator``) with
+    fix disph/kdk ``integrator`` in place of fix sph + fix disph/dt."""
     rng = np.random.default_rng(3)
     x = S.perturbed_lattice(6, 3, jitter=0.4, seed=3)
     N = len(x)
     mass = np.full(N, 1.0 / N)
     lmp = S.build(x, rng.normal(0, 0.5, (N, 3)), mass, mass * rng.uniform(0.5, 2.0, N), 3, (1, 1, 1), nngb=40)
     lmp.command(f"log {tmp_path}/log.lammps")
-    lmp.command(f"fix dt all disph/dt 0.3 {tend_keywords}")
+    if integrator is None:
+        lmp.command(f"fix dt all disph/dt 0.3 {tend_keywords}")
+    else:
+        lmp.command("unfix integrate")
+        lmp.command(f"fix integrate all disph/kdk cfl 0.3 {tend_keywords} {integrator}")
     return lmp
 
 
@@ -68,11 +75,19 @@ def _rows(log_text, width):
     return rows
 
 
-def test_the_step_on_tend_prints_its_thermo_row(tmp_path):
+# fix disph/dt; fix disph/kdk with one step for all and with time bins, at a T
+# after many steps and at a T inside the first step (the step on T is then the
+# first of the run: LAMMPS' output set-up comes after that of the fixes)
+END_CASES = [(None, 0.1537), ("", 0.1537), ("bins 4 limiter 2", 0.1537), ("", 0.005),
+             ("bins 4 limiter 2", 0.005)]
+
+
+@pytest.mark.parametrize("integrator, t_end", END_CASES)
+def test_the_step_on_tend_prints_its_thermo_row(tmp_path, integrator, t_end):
     """The step that ends on T is a thermo step, with the energy of compute pe
     tallied on it (which LAMMPS requires of a thermo step): the log's row of the
     run's last step is at T and holds the state a run 0 afterwards prints."""
-    lmp = gas("tend 0.1537", tmp_path)
+    lmp = gas(f"tend {t_end}", tmp_path, integrator)
     lmp.command("compute e all sph/e/atom")
     lmp.command("compute et all reduce sum c_e")
     lmp.command("thermo_style custom step time ke c_et pe")
@@ -85,8 +100,8 @@ def test_the_step_on_tend_prints_its_thermo_row(tmp_path):
     # the set-up of the run (step 0), its last step, the run 0
     assert [r[0] for r in rows][:1] == [0] and len(rows) == 3
     last, again = rows[1], rows[2]
-    assert last[0] == again[0] > 5
-    assert last[1] == pytest.approx(0.1537, rel=1e-14, abs=0)
+    assert last[0] == again[0] >= (5 if t_end > 0.1 else 1)
+    assert last[1] == pytest.approx(t_end, rel=1e-14, abs=0)
     # the same positions, velocities and energies: the same kinetic and thermal
     # energy to the bit, the potential energy (of a new neighbor list) to round-off
     assert last[1:4] == again[1:4]

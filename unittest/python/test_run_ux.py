@@ -276,3 +276,37 @@ def test_idealgas_step_count_is_the_step_fix_halt_stopped_on(dt, t_end):
     threshold = t_end * (1 - 1e-12)
     assert n >= 1 and n * dt >= threshold
     assert n == 1 or (n - 1) * dt < threshold
+
+
+def test_a_time_bins_run_ends_on_its_last_output_time_in_one_run(tmp_path):
+    """Options(integrator=...): fix disph/kdk's tend ends the one run of the input on
+    the last output time and prints that step's thermo row (no run 0 after it): the
+    row is at t_end, at the step of the last snapshot, and its kinetic and thermal
+    energies are those of that snapshot (to the 8 digits of the row)."""
+    scene = scenes.sedov(n=12, dimension=2, lattice_kind="hex", seed=1)
+    res = run.run(scene, "ssph", [0.01, 0.02], str(tmp_path),
+                  options=run.Options(integrator="bins 4 limiter 2", progress=False))
+    text = (tmp_path / "in.run").read_text()
+    log = (tmp_path / "log.lammps").read_text()
+    assert [line for line in text.splitlines() if line.startswith("run ")] == ["run 100000000"]
+    assert log.count("Loop time") == 1
+    assert "reached tend = 0.02" in log
+    assert res.thermo["time"][-1] == pytest.approx(0.02, rel=1e-12)
+    last = res.snapshots[-1]
+    assert last["time"] == pytest.approx(0.02, rel=1e-12) and last["file"] == f"dump.t.{res.steps}"
+    ke = 0.5 * np.sum(scene.mass * (last["vx"] ** 2 + last["vy"] ** 2))
+    assert res.thermo["ke"][-1] == pytest.approx(ke, rel=1e-7)
+    assert res.thermo["ethermal"][-1] == pytest.approx(np.sum(last["c_e"]), rel=1e-7)
+
+
+def test_loop_times_sum_the_runs_of_a_log_with_the_cpu_of_all_ranks():
+    """run.loop_times: the wall seconds of every "Loop time" line, and the CPU of
+    all ranks from LAMMPS' "% CPU use" (the mean over the ranks); None when a run
+    printed no summary (post no)."""
+    summary = ("Loop time of 2.5 on 2 procs for 10 steps with 100 atoms\n\n"
+               "Performance: 1.0 tau/day, 4.0 timesteps/s, 0.4 katom-step/s\n"
+               "80.0% CPU use with 2 MPI tasks x 1 OpenMP threads\n\nMPI task timing breakdown:\n")
+    second = "Loop time of 0.5 on 2 procs for 0 steps with 100 atoms\n\n50.0% CPU use with 2 MPI tasks x 1 OpenMP threads\n"
+    assert run.loop_times(summary + second) == pytest.approx((3.0, 2.5 * 2 * 0.8 + 0.5 * 2 * 0.5), rel=1e-15)
+    wall, cpu = run.loop_times(summary + "Loop time of 1.5 on 2 procs for 7 steps with 100 atoms\n\nwrite_dump x\n")
+    assert wall == pytest.approx(4.0, rel=1e-15) and cpu is None
