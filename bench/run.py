@@ -17,6 +17,14 @@ speed-up is a measured ratio.
 --threads times pair disph on 1 rank with 1 and 2 OpenMP threads (OMP_NUM_THREADS,
 LAMMPS' thread count), interleaved, on the glass tubes of --sizes.
 
+--timebins times fix disph/kdk with time bins (bins 8, limiter 2 and 1, forces
+active) against one step for all (bins 0), interleaved, on the 3-D Sedov blast of
+sphdi.timebins_study (n = --timebins-n, 24 with --quick, else 40) on 1 and 2
+ranks, and on the Evrard collapse of sphdi.gravity (about 2000 particles, 1 rank):
+particle-updates, sub-steps, CPU and wall time, the cost of a particle-update
+against that of a particle-step of one step for all, the shock radius and the
+energy error of each (make bench adds these rows, 2 repeats).
+
 --footprint [REV ...] measures the memory and the set-up time of the user's run on
 1 rank at the sizes of --sizes with each build (default: this tree) and each
 scheme of --footprint-schemes (default disph; sph/idealgas and read_data, the
@@ -39,7 +47,7 @@ import sys
 import numpy as np
 
 import sphdi
-from sphdi import analysis, lammps_data, run, scenes, sph
+from sphdi import analysis, gravity, lammps_data, run, scenes, sph, timebins_study
 
 SCHEMES = ("disph", "ssph", "sph/idealgas")
 # the accuracy options of pair disph in the Pareto data (scheme, keywords): the
@@ -298,6 +306,138 @@ def thread_markdown(rows, load):
                  for k in ("one", "two")]
         lines.append(f"| {r['n']} | {r['scheme']} | {r['one']['wall_us']:.2f} | {r['two']['wall_us']:.2f} | "
                      f"{r['speedup']:.2f} | {r['cpu_ratio']:.2f} | {split[0]} | {split[1]} |")
+    return "\n".join(lines) + "\n"
+
+
+# the time-bin rows: one step for all (the reference) and the time bins with the
+# limiter, forces for the active particles only, on the 3-D Sedov blast of
+# sphdi.timebins_study (SSPH, cfl 0.3, to a shock radius of 0.3)
+BINS = 8
+TIMEBINS = (("disph/kdk bins 0", ""),
+            ("disph/kdk bins {bins} limiter 2 forces active", "bins {bins} limiter 2 forces active"),
+            ("disph/kdk bins {bins} limiter 1 forces active", "bins {bins} limiter 1 forces active"))
+RANKS = (1, 2)
+# the Evrard collapse of sphdi.gravity (direct gravity, SSPH, to t = 0.8, the
+# infall at about 0.8 of the free-fall speed): one step for all, bins
+EVRARD = dict(n=2000, scheme="ssph", gravity="direct", t_end=0.8)
+EVRARD_INTEGRATORS = (("disph/kdk bins 0", ""), (f"disph/kdk bins {BINS} limiter 2 forces active",
+                                                 f"bins {BINS} limiter 2 forces active"))
+
+
+def timebins_rows(samples, labels, key_cpu="cpu", key_wall="loop"):
+    """The rows of runs {label: [the repeats' numbers]}, each against the first
+    label's (one step for all) of the same repeat: medians of the repeats and of
+    the per-repeat ratios of the CPU and wall times; the cost of a particle-update
+    against that of a particle-step of one step for all."""
+    base = samples[labels[0]]
+    rows = []
+    for label in labels:
+        runs = samples[label]
+        cpu = [r[key_cpu] for r in runs]
+        rows.append(dict(
+            integrator=label, n=runs[0]["N"], substeps=runs[0]["steps"], updates=runs[0]["updates"],
+            updates_ratio=runs[0]["updates"] / base[0]["updates"],
+            cpu=statistics.median(cpu), wall=statistics.median(r[key_wall] for r in runs),
+            cpu_us_per_update=1e6 * statistics.median(cpu) / runs[0]["updates"],
+            cost_ratio=statistics.median(a[key_cpu] / a["updates"] / (b[key_cpu] / b["updates"])
+                                         for a, b in zip(runs, base)),
+            cpu_ratio=statistics.median(a[key_cpu] / b[key_cpu] for a, b in zip(runs, base)),
+            wall_ratio=statistics.median(a[key_wall] / b[key_wall] for a, b in zip(runs, base)),
+            energy_error=runs[0].get("dE/E", float("nan")),
+            radius_error=runs[0].get("R_sim/R_smooth-1", float("nan")),
+            outcome=runs[0].get("outcome", "")))
+    return rows
+
+
+def child_cpu():
+    """CPU seconds of the finished child processes of this one (the lmp runs)."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timebins_table(out, n, repeats):
+    """The time-bin rows: the Sedov blast at ``n`` particles per unit length on 1
+    and 2 ranks (:func:`sphdi.timebins_study.study`, the integrators of TIMEBINS
+    in turn, each repeat on 1 then 2 ranks), and the Evrard collapse of EVRARD
+    on 1 rank (one step for all, then the bins, in each repeat; its CPU is that
+    of the lmp process, set-up included: its input runs without LAMMPS' summary)."""
+    labels = [label.format(bins=BINS) for label, _ in TIMEBINS]
+    samples = {(nprocs, label): [] for nprocs in RANKS for label in labels}
+    evrard = {label: [] for label, _ in EVRARD_INTEGRATORS}
+    for _ in range(repeats):
+        for nprocs in RANKS:
+            for row in timebins_study.study(n, BINS, f"{out}/timebins/np{nprocs}", integrators=TIMEBINS,
+                                            nprocs=nprocs):
+                samples[nprocs, row["integrator"]].append(row)
+        for label, integrator in EVRARD_INTEGRATORS:
+            where = f"{out}/timebins/evrard/{label.replace('/', '_').replace(' ', '_')}"
+            before = child_cpu()
+            thermo = gravity.run_evrard(where, **EVRARD, integrator=integrator)
+            cpu = child_cpu() - before
+            with open(f"{where}/log.lammps") as fh:
+                loop, _ = run.loop_times(fh.read())
+            evrard[label].append({"N": thermo["n"], "steps": int(thermo["substeps"][-1]),
+                                  "updates": float(thermo["updates"][-1]), "cpu": cpu, "loop": loop,
+                                  "dE/E": analysis.energy_error(thermo)})
+    sedov = [dict(row, nprocs=nprocs) for nprocs in RANKS
+             for row in timebins_rows({label: samples[nprocs, label] for label in labels}, labels)]
+    return dict(n=n, repeats=repeats, sedov=sedov,
+                evrard=timebins_rows(evrard, [label for label, _ in EVRARD_INTEGRATORS]))
+
+
+def timebins_reading(result):
+    """The paragraph that reads the time-bin rows (generated)."""
+    parts = []
+    for nprocs in RANKS:
+        rows = [r for r in result["sedov"] if r["nprocs"] == nprocs]
+        said = [f"{r['integrator'][len('disph/kdk '):]} does {r['updates_ratio']:.3f} of its particle-updates "
+                f"in {r['cpu_ratio']:.2f} of its CPU time (a particle-update costs {r['cost_ratio']:.1f} "
+                f"particle-steps)" for r in rows[1:]]
+        parts.append(f"Sedov blast, N = {rows[0]['n']}, {nprocs} rank{'s' if nprocs > 1 else ''}, against one "
+                     f"step for all ({rows[0]['cpu']:.1f} s CPU): " + "; ".join(said) + ".")
+    rows = [r for r in result["sedov"] if r["nprocs"] == 1]
+    names = ", ".join(r["integrator"][len("disph/kdk "):] for r in rows)
+    parts.append(f"R/R_smooth - 1 ({names}): " + ", ".join(f"{r['radius_error']:+.2%}" for r in rows)
+                 + "; dE/E: " + ", ".join(f"{r['energy_error']:.1e}" for r in rows) + ".")
+    base, binned = result["evrard"]
+    parts.append(f"Evrard collapse, N = {base['n']}: the bins do {binned['updates_ratio']:.2f} of the "
+                 f"particle-updates in {binned['cpu_ratio']:.2f} of the CPU time, dE/E {binned['energy_error']:.1e} "
+                 f"against {base['energy_error']:.1e}.")
+    return " ".join(parts)
+
+
+def timebins_markdown(result, load):
+    lines = ["## Individual time steps (fix disph/kdk bins)", "",
+             f"The 3-D Sedov blast of `python -m sphdi.timebins_study` (SSPH, cfl 0.3, to a shock radius "
+             f"of 0.3, n = {result['n']}) with one step for all (bins 0) and with time bins "
+             f"(bins {BINS}, the limiter, forces for the active particles), on 1 and 2 MPI ranks, the "
+             f"integrators interleaved in each of {result['repeats']} repeat(s): sub-steps, particle-updates "
+             f"(the particles advanced, summed over the sub-steps) and their ratio to one step for all, "
+             f"CPU (all ranks) and wall seconds of the run loop (medians), the CPU per particle-update and "
+             f"its ratio to the CPU per particle-step of one step for all, the ratios of the CPU and wall "
+             f"times to one step for all (medians of the per-repeat ratios), the shock radius against "
+             f"that of the exact solution smoothed at the particles' h (R/R_smooth - 1) and the energy "
+             f"error dE/E (max over the run); load average at the end {load}.", "",
+             "| ranks | integrator | N | sub-steps | updates | / bins 0 | CPU s | wall s | CPU us per update "
+             "| / per step of bins 0 | CPU / bins 0 | wall / bins 0 | R/R_smooth - 1 | dE/E |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in result["sedov"]:
+        lines.append(f"| {r['nprocs']} | {r['integrator']} | {r['n']} | {r['substeps']} | {r['updates']:.4g} | "
+                     f"{r['updates_ratio']:.3f} | {r['cpu']:.2f} | {r['wall']:.2f} | {r['cpu_us_per_update']:.2f} | "
+                     f"{r['cost_ratio']:.2f} | {r['cpu_ratio']:.2f} | {r['wall_ratio']:.2f} | "
+                     f"{r['radius_error']:+.4f} | {r['energy_error']:.2e} |")
+    lines += ["", f"The Evrard collapse of `sphdi.gravity` (SSPH, direct gravity, to t = {EVRARD['t_end']}, "
+              "1 rank): the CPU of the lmp process (set-up included), the wall time of the run loop, "
+              "the energy error max |E - E0| / E0 over the thermo rows (every 50 sub-steps and the last).", "",
+              "| integrator | N | sub-steps | updates | / bins 0 | CPU s | CPU / bins 0 | wall s | wall / bins 0 "
+              "| dE/E |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in result["evrard"]:
+        lines.append(f"| {r['integrator']} | {r['n']} | {r['substeps']} | {r['updates']:.4g} | "
+                     f"{r['updates_ratio']:.3f} | {r['cpu']:.2f} | {r['cpu_ratio']:.2f} | {r['wall']:.2f} | "
+                     f"{r['wall_ratio']:.2f} | {r['energy_error']:.2e} |")
+    lines += ["", "Reading (generated): " + timebins_reading(result)]
     return "\n".join(lines) + "\n"
 
 
@@ -605,6 +745,7 @@ def markdown(results):
     for r in results["mpi"]:
         lines.append(f"| {r['scheme']} | {r['n']} | {r['wall_np1']:.2f} | {r['wall_np2']:.2f} | {r['speedup']:.2f} |")
     lines += ["", thread_markdown(results["threads"], results["load"])]
+    lines += [timebins_markdown(results["timebins"], results["load"])]
     e = results["neighbors"]
     lines += ["## Neighbor list at a 100:1 contrast (3-D)", "",
               f"N = {e['n']}, h ratio {e['h_ratio']:.2f}: {e['entries_per_particle']:.1f} list entries / "
@@ -704,6 +845,13 @@ def main(argv=None):
     ap.add_argument("--threads", action="store_true",
                     help="only the rows of pair disph on 1 and 2 OpenMP threads (1 rank), interleaved; "
                          "writes OUT/threads.json and threads.md")
+    ap.add_argument("--timebins", action="store_true",
+                    help="only the rows of fix disph/kdk with time bins against one step for all (the 3-D "
+                         "Sedov blast on 1 and 2 ranks, the Evrard collapse), interleaved; writes "
+                         "OUT/timebins.json and timebins.md")
+    ap.add_argument("--timebins-n", type=int,
+                    help="particles per unit length of the Sedov blast of the time-bin rows (default 24 "
+                         "with --quick, else 40)")
     ap.add_argument("--footprint", nargs="*", metavar="REV",
                     help="only the memory and set-up rows, with the builds of these git revisions "
                          "('.' = this tree, the default); writes OUT/footprint.json and footprint.md")
@@ -721,9 +869,14 @@ def main(argv=None):
         return write_mode(out, "footprint", footprint(out, args.footprint or ["."], sizes, repeats,
                                                       args.steps, args.nngb, args.footprint_schemes),
                           footprint_markdown)
+    # the Sedov blast of the time-bin rows: ~20 s a run at n = 40 (one step for all,
+    # 1 rank, idle machine), 6 runs a repeat: make bench takes 2 repeats of them
+    timebins_n = args.timebins_n or (24 if args.quick else 40)
     if args.threads:
         return write_mode(out, "threads", thread_table(out, sizes, repeats, args.steps, args.nngb),
                           thread_markdown)
+    if args.timebins:
+        return write_mode(out, "timebins", timebins_table(out, timebins_n, repeats), timebins_markdown)
     if args.compare:
         return write_mode(out, "compare", compare(out, args.compare, sizes, repeats, args.steps, args.nngb,
                                                   sizes[len(sizes) // 2]), compare_markdown)
@@ -732,6 +885,7 @@ def main(argv=None):
     results["cost"] = cost_table(out, sizes, repeats, args.steps, args.nngb, sizes[len(sizes) // 2])
     results["mpi"] = mpi_table(out, sizes[-1], repeats, args.steps, args.nngb)
     results["threads"] = thread_table(out, sizes[-1:], repeats, args.steps, args.nngb)
+    results["timebins"] = timebins_table(out, timebins_n, min(repeats, 2))
     results["neighbors"] = neighbor_efficiency(out, 200 if args.quick else 600)
     # the accuracy options at every size, in --quick at the middle one only
     pareto_sizes, square_sizes = ([16, 24, 32], [16, 24, 32]) if args.quick else ([24, 32, 48, 64], [24, 32, 48, 64])

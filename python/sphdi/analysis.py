@@ -349,13 +349,20 @@ def kernel_density(snapshot, scene):
     h = snapshot["c_st[1]"]
     sigma = sph.cubic_sigma(dim)
     rho = np.empty(len(pos))
-    for i, nb in enumerate(tree.query_ball_point(pos, 2.0 * h)):
-        d = pos[nb] - pos[i]
+    # the pairs of CHUNK particles at a time, as flat arrays (i, j)
+    for lo in range(0, len(pos), CHUNK):
+        rows = np.arange(lo, min(lo + CHUNK, len(pos)))
+        neighbors = tree.query_ball_point(pos[rows], 2.0 * h[rows])
+        i = np.repeat(rows, [len(nb) for nb in neighbors])
+        j = np.concatenate(neighbors).astype(int)
+        d = pos[j] - pos[i]
         d -= size * np.round(d / size)
-        s = np.linalg.norm(d, axis=1) / h[i]
-        w = sph.cubic_w(s)
-        rho[i] = sigma / h[i] ** dim * np.sum(mass[nb] * w)
+        w = sph.cubic_w(np.linalg.norm(d, axis=1) / h[i])
+        rho[rows] = sigma / h[rows] ** dim * np.bincount(i - lo, weights=mass[j] * w, minlength=len(rows))
     return rho
+
+
+CHUNK = 8192    # particles per block of kernel_density's pairs (memory ~ CHUNK x neighbors)
 
 
 def conditioning(snapshot, scene):

@@ -138,13 +138,14 @@ CONTACT_SCHEMES = (("ssph", ""), ("disph", ""))
 # ---------------------------------------------------------------------------
 
 
-def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None, cache=None, options=None):
+def sedov_case(dimension, n, scheme, pair_extra, out, r_final=0.3, figures=None, cache=None, options=None,
+               nprocs=1):
     scene = scenes.sedov(n=n, dimension=dimension)
     t_end = float(sedov.shock_time(r_final, dimension=dimension, gamma=scene.gamma))
     label = scheme_label(scheme, pair_extra)
     workdir = os.path.join(out, "runs", f"sedov{dimension}d_n{n}_{label.replace(' ', '_')}")
     case = run_case(scene, scheme, [t_end], workdir, options=options, fix_h_extra="hmax 0.15", pair_extra=pair_extra,
-                    cache=cache)
+                    cache=cache, nprocs=nprocs)
     param = f"{dimension}-D, P ratio {scene.meta['pressure_ratio']:.1e}"
     bad, why = _failed(case)
     if bad:

@@ -28,24 +28,29 @@ INTEGRATORS = (("fix sph + disph/dt", None), ("disph/kdk bins 0", ""),
                 "bins {bins} limiter 2 forces active cfl 0.15"))
 
 
-def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS):
-    """One Sedov run per integrator (of ``integrators``, a part of INTEGRATORS);
-    returns a list of dicts of the numbers."""
+def study(n, bins, out, scheme="ssph", pair_extra="", integrators=INTEGRATORS, nprocs=1):
+    """One Sedov run per integrator (of ``integrators``: (label, keywords) as in
+    INTEGRATORS, ``{bins}`` filled in) on ``nprocs`` MPI ranks; returns a list of
+    dicts of the numbers (with the wall and CPU seconds of the run loop, ``loop``
+    and ``cpu``, of all ranks)."""
     rows = []
     for label, integrator in integrators:
         label = label.format(bins=bins)
         keywords = None if integrator is None else integrator.format(bins=bins)
         where = os.path.join(out, label.replace(" ", "_").replace("/", "_").replace("+", ""))
         options = run.Options(integrator=keywords, extra_thermo="" if keywords is None else "f_integrate[1]")
-        rec = extremes.sedov_case(3, n, scheme, pair_extra, where, options=options)
+        rec = extremes.sedov_case(3, n, scheme, pair_extra, where, options=options, nprocs=nprocs)
         row = {"integrator": label, "N": rec.N, "outcome": rec.outcome, "steps": rec.steps, "wall": rec.wall}
         row.update(rec.numbers())
         label_run = extremes.scheme_label(scheme, pair_extra).replace(" ", "_")
         log = os.path.join(where, "runs", f"sedov3d_n{n}_{label_run}", "log.lammps")
-        if keywords is not None and os.path.exists(log):
+        text = ""
+        if os.path.exists(log):
             with open(log) as fh:
-                thermo = run.parse_thermo(fh.read(), run.THERMO_NAMES + ["updates"])
-            row["updates"] = float(thermo["updates"][-1])
+                text = fh.read()
+        row["loop"], row["cpu"] = run.loop_times(text)
+        if keywords is not None and text:
+            row["updates"] = float(run.parse_thermo(text, run.THERMO_NAMES + ["updates"])["updates"][-1])
         else:
             row["updates"] = float(rec.N * rec.steps)
         rows.append(row)
