@@ -165,14 +165,21 @@ def read_dump(path):
             i += 3
         elif item.startswith("ATOMS"):
             names = item.split()[1:]
-            rows = [lines[i + k].split() for k in range(snap["natoms"])]
+            block = lines[i:i + snap["natoms"]]
             i += snap["natoms"]
-            table = np.array(rows, dtype=str).reshape(snap["natoms"], len(names))
             snap["columns"] = names
+            try:    # every column numeric: one conversion of all the words
+                table = np.array(" ".join(block).split(), dtype=float).reshape(snap["natoms"], len(names))
+                numeric = True
+            except ValueError:
+                table = np.array([line.split() for line in block], dtype=str).reshape(snap["natoms"], len(names))
+                numeric = False
             for k, name in enumerate(names):
                 col = table[:, k]
                 if name in _INTEGER_COLUMNS:
                     snap[name] = col.astype(np.int64)
+                elif numeric:
+                    snap[name] = col.copy()
                 else:
                     try:
                         snap[name] = col.astype(float)
