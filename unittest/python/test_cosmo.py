@@ -94,6 +94,25 @@ def test_run_ends_at_z0_in_steps_of_dlna(eds):
     assert "reached a = 1 (z = 0)" in eds["log"]
 
 
+@pytest.mark.parametrize("end, steps", [("a 0.0102", 1), ("a 0.0125", 12)])
+def test_the_step_on_the_end_prints_its_thermo_row(tmp_path, end, steps):
+    """The step that ends on *end* is a thermo step (also when it is the first of the
+    run), with the energy of compute pe tallied on it: the log's row of the run's last
+    step is at a = end and holds the state a run 0 afterwards prints."""
+    text = script(gravity=False, end=end).replace("run 1000", (
+        "thermo_style custom step f_cosmo ke pe\nthermo_modify format float %.17g\nthermo 1000\n"
+        "print RUN\nrun 1000\nrun 0 post no"))
+    log = lmp_mpi(1, text, str(tmp_path))
+    rows = [[float(w) for w in line.split()] for line in log[log.rindex("\nRUN\n"):].splitlines()
+            if len(line.split()) == 4 and line.split()[0].isdigit()]
+    # the set-up of the run (step 0), its last step, the run 0
+    assert [r[0] for r in rows] == [0, steps, steps]
+    last, again = rows[1], rows[2]
+    assert last[1] == pytest.approx(float(end.split()[1]), rel=1e-12)
+    assert last[1:3] == again[1:3]
+    assert last[3] == pytest.approx(again[3], rel=1e-12)
+
+
 @pytest.mark.parametrize("model", ["eds", "lcdm"])
 def test_scale_factor_follows_closed_form(model, request):
     res = request.getfixturevalue(model)
