@@ -293,7 +293,7 @@ def test_a_time_bins_run_ends_on_its_last_output_time_in_one_run(tmp_path):
     assert "reached tend = 0.02" in log
     assert res.thermo["time"][-1] == pytest.approx(0.02, rel=1e-12)
     last = res.snapshots[-1]
-    assert last["time"] == pytest.approx(0.02, rel=1e-12) and last["file"] == f"dump.t.{res.steps}"
+    assert last["time"] == pytest.approx(0.02, rel=1e-12) and last["file"] == run.TIME_DUMPS.replace("*", str(res.steps))
     ke = 0.5 * np.sum(scene.mass * (last["vx"] ** 2 + last["vy"] ** 2))
     assert res.thermo["ke"][-1] == pytest.approx(ke, rel=1e-7)
     assert res.thermo["ethermal"][-1] == pytest.approx(np.sum(last["c_e"]), rel=1e-7)
