@@ -113,6 +113,11 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
       overflow_clamp = mode == "clamp";
     } else if (kw == "predict") {
       predict = utils::logical(FLERR, val, false, lmp) == 1;
+    } else if (kw == "rows") {
+      const std::string mode = val;
+      if (mode != "needed" && mode != "all")
+        error->all(FLERR, "Fix disph/h: rows must be needed or all, got {}", val);
+      all_rows = mode == "all";
     } else if (kw == "kappamax") {
       kappamax = utils::numeric(FLERR, val, false, lmp);
       if (!(kappamax > 1.0)) error->all(FLERR, "Fix disph/h: kappamax must be > 1, got {}", val);
@@ -206,9 +211,9 @@ void FixDISPHH::init()
   illconditioned_run.reset();
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
-  limit_growths = immediate_growths = list_builds = solves_run = 0;
-  iterations_run                                               = 0.0;
-  next_reneighbor                                              = -1;
+  limit_growths = immediate_growths = list_builds = list_rows = solves_run = 0;
+  iterations_run                                                           = 0.0;
+  next_reneighbor                                                          = -1;
   // the ghost atoms are valid while no atom has moved half the skin since the last
   // reneighboring: LAMMPS must check that before every step (the support list
   // tests itself, list_expired)
@@ -453,8 +458,9 @@ void FixDISPHH::setup_pre_force(int)
   compute_sums();
   if (!lattice_checked) {    // once per fix: particles on a perfect lattice stay on it
     lattice_checked = true;
-    auto histogram  = SPHDI::neighborhood_histogram(atom->x, h, support_list, atom->nlocal,
-                                                    Kernel::support, gas_mask(), groupbit);
+    support_rows_all();
+    auto histogram = SPHDI::neighborhood_histogram(atom->x, h, support_list, atom->nlocal,
+                                                   Kernel::support, gas_mask(), groupbit);
     MPI_Allreduce(MPI_IN_PLACE, histogram.data(), SPHDI::LATTICE_BUCKETS, MPI_LONG_LONG, MPI_SUM,
                   world);
     const double on_lattice = SPHDI::lattice_fraction(histogram);
@@ -584,10 +590,47 @@ void FixDISPHH::build_list(int nlocal, int nall)
                  atom->tag[i], h[i], update->ntimestep);
   std::vector<double> list_radius(nall);
   for (int j = 0; j < nall; j++) list_radius[j] = Kernel::support * h[j] * (1.0 + list_margin);
-  support_list.build(atom->x, list_radius.data(), nlocal, nall, domain->dimension, neighbor->skin,
+  // forces active: the grids of the epoch only, the rows when they are asked for
+  // (support_rows); otherwise every row now
+  if (integrator && !all_rows)
+    support_list.bin(atom->x, list_radius.data(), nlocal, nall, domain->dimension, neighbor->skin,
                      gas_mask(), groupbit, solve_threads(nlocal));
+  else
+    support_list.build(atom->x, list_radius.data(), nlocal, nall, domain->dimension, neighbor->skin,
+                       gas_mask(), groupbit, solve_threads(nlocal));
   list_builds++;
+  list_rows += support_list.rows();
   list_seconds += MPI_Wtime() - start;
+}
+
+/* the rows of owned atoms [atoms, atoms + n) that the list has not searched in this
+   epoch, from its grids of the epoch (sphdi_neighbors.h): the same rows as a build of
+   all at the epoch. Without forces active every row is there already */
+void FixDISPHH::support_rows(const int *atoms, int n)
+{
+  const double start     = MPI_Wtime();
+  const long long before = support_list.rows();
+  support_list.build_rows(atoms, n, solve_threads(atom->nlocal));
+  list_rows += support_list.rows() - before;
+  list_seconds += MPI_Wtime() - start;
+}
+
+void FixDISPHH::support_rows_all()
+{
+  row_atoms.clear();
+  for (int i = 0; i < atom->nlocal; i++)
+    if (!support_list.has_row(i)) row_atoms.push_back(i);
+  support_rows(row_atoms.data(), static_cast<int>(row_atoms.size()));
+}
+
+/* forces active: the rows of the gas particles solved now (the active ones) */
+void FixDISPHH::build_active_rows(int nlocal)
+{
+  const GasTest gas = gas_test();
+  row_atoms.clear();
+  for (int i = 0; i < nlocal; i++)
+    if (gas(i) && integrator->is_active(i) && !support_list.has_row(i)) row_atoms.push_back(i);
+  support_rows(row_atoms.data(), static_cast<int>(row_atoms.size()));
 }
 
 /* the radius within which the support list holds every neighbor of owned atom i
@@ -912,6 +955,7 @@ void FixDISPHH::compute_sums()
         build_list(nlocal, nall);
         settings.max_displacement = 0.0;
       }
+      if (integrator) build_active_rows(nlocal);
       settings.repeated        = growth > 0 || pass > 0;
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM]   = {0, 0, 0, 0};
@@ -1162,20 +1206,22 @@ void FixDISPHH::check_time_step(double global_limit)
 void FixDISPHH::post_run()
 {
   save_state();
-  double local[2] = {static_cast<double>(support_list.size()),
-                     static_cast<double>(interacting_pairs)};
-  double total[2];
-  MPI_Allreduce(local, total, 2, MPI_DOUBLE, MPI_SUM, world);
+  // the entries per row searched (every gas particle's, without forces active)
+  double local[4] = {static_cast<double>(support_list.size()),
+                     static_cast<double>(interacting_pairs),
+                     static_cast<double>(support_list.rows()), static_cast<double>(list_rows)};
+  double total[4];
+  MPI_Allreduce(local, total, 4, MPI_DOUBLE, MPI_SUM, world);
   bigint builds;    // per rank: the list is rebuilt on every rank together
   MPI_Allreduce(&list_builds, &builds, 1, MPI_LMP_BIGINT, MPI_MAX, world);
   if (comm->me == 0 && ngas > 0)
     utils::logmesg(lmp,
                    "Fix disph/h: {:.4g} neighbor-list entries and {:.4g} interacting pairs per "
                    "particle (last force evaluation), {} list builds, {:.4g} h iterations per "
-                   "particle and solve in {} solves; ghost cutoff 2 hcap = {:.6g} "
-                   "(grown {} times in this run, {} of them within a step)\n",
-                   total[0] / ngas, total[1] / ngas, builds,
-                   solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run,
+                   "particle and solve in {} solves, {:.0f} list rows searched; ghost cutoff 2 "
+                   "hcap = {:.6g} (grown {} times in this run, {} of them within a step)\n",
+                   total[2] > 0.0 ? total[0] / total[2] : 0.0, total[1] / ngas, builds,
+                   solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run, total[3],
                    Kernel::support * hcap, limit_growths, immediate_growths);
   if (cfl_violations > 1 && comm->me == 0)
     error->warning(FLERR,
@@ -1208,10 +1254,20 @@ double FixDISPHH::compute_vector(int n)
       return kappa_now;
     case LIST_BUILDS:
       return static_cast<double>(list_builds);
-    case LIST_ENTRIES:
+    case LIST_ROWS: {
+      double local = static_cast<double>(list_rows), total;
+      MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
+      return total;
+    }
+    case LIST_ENTRIES: {    // per row searched in this epoch (every gas particle's: per particle)
+      double local[2] = {static_cast<double>(support_list.size()),
+                         static_cast<double>(support_list.rows())},
+             total[2];
+      MPI_Allreduce(local, total, 2, MPI_DOUBLE, MPI_SUM, world);
+      return total[1] > 0.0 ? total[0] / total[1] : 0.0;
+    }
     case INTERACTING_PAIRS: {    // per particle
-      const double local = n == LIST_ENTRIES ? static_cast<double>(support_list.size())
-                                             : static_cast<double>(interacting_pairs);
+      const double local = static_cast<double>(interacting_pairs);
       double total;
       MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, world);
       return ngas > 0 ? total / ngas : 0.0;
@@ -1432,5 +1488,5 @@ double FixDISPHH::memory_usage()
                  static_cast<double>(nmax_owned) * (3 + NSAVED) * sizeof(double);
   for (const auto &a : STEP_ARRAYS)
     bytes += static_cast<double>(a.ghosts ? nmax_step : nowned_step) * sizeof(double);
-  return bytes;
+  return bytes + support_list.memory_bytes();
 }

@@ -58,6 +58,7 @@ class FixDISPHH : public Fix {
     CLAMPED_RUN,
     KAPPA_LARGEST,    // largest 1/(n dV) in the most recent solve
     LIST_BUILDS,      // builds of the neighbor list in this run
+    LIST_ROWS,        // rows of the neighbor list searched in this run
     VECTOR_LENGTH
   };
 
@@ -151,8 +152,12 @@ class FixDISPHH : public Fix {
   };
   GasTest gas_test() const { return {all_gas ? nullptr : atom->mask, groupbit}; }
 
-  // pairs (i owned, j any) of gas atoms with r < max(2h_i, 2h_j), plus margins
+  // pairs (i owned, j any) of gas atoms with r < max(2h_i, 2h_j), plus margins. With
+  // fix disph/kdk forces active the list searches a row only when it is asked for (the
+  // active particles' at each solve): a reader of other rows asks for them first
   const SPHDI::SupportNeighborList &support_neighbors() const { return support_list; }
+  void support_rows(const int *atoms, int n);    // these owned atoms' rows
+  void support_rows_all();                       // every owned atom's
   void count_interacting(bigint n) { interacting_pairs = n; }
 
  private:
@@ -160,9 +165,10 @@ class FixDISPHH : public Fix {
   double tol;     // relative tolerance on the neighbor measure
   double hmin, hmax_user, hgrow;
   int maxiter;
-  bool predict = true;    // start the solve from h predicted along the flow (predict_h)
-  double maxfail;         // fraction of non-converged solves that stops the run
-  double cflcheck;        // warn when dt > cflcheck x the Courant limit (0: no check)
+  bool predict  = true;     // start the solve from h predicted along the flow (predict_h)
+  bool all_rows = false;    // forces active: every row of the list at its build (the reference)
+  double maxfail;           // fraction of non-converged solves that stops the run
+  double cflcheck;          // warn when dt > cflcheck x the Courant limit (0: no check)
   bigint cfl_violations = 0;
   bool overflow_clamp   = false;    // a particle that needs h > hcap keeps hcap (else: error)
   double kappamax       = 100.0;    // warn when a DISPH 1/(n dV) exceeds it
@@ -174,6 +180,7 @@ class FixDISPHH : public Fix {
   bigint limit_growths = 0;         // ghost-cutoff growths in this run
   bigint immediate_growths = 0;     // of which needed a reneighbor inside a force evaluation
   bigint list_builds       = 0;     // builds of the support list in this run
+  bigint list_rows         = 0;     // rows of it searched in this run
   double iterations_run    = 0.0;    // sum over the run's solves of the mean iterations
   bigint solves_run        = 0;      // solves in this run
   int want_signal_velocity;
@@ -237,6 +244,8 @@ class FixDISPHH : public Fix {
   void reneighbor_now();
   void compute_weights(int nall);
   void build_list(int nlocal, int nall);
+  void build_active_rows(int nlocal);
+  std::vector<int> row_atoms;    // scratch of build_active_rows
   void advance_alpha(int nlocal, bool in_setup);
   // values per gas atom sent to the ghosts after the solve: h, y, A (the Balsara
   // factor, alpha)

@@ -498,6 +498,7 @@ void FixDISPHKDK::limit_by_gathering()
   double **x                             = atom->x;
   const double *h                        = fix_h->h;
   const int nlocal                       = atom->nlocal;
+  fix_h->support_rows_all();    // (forces active: the list has the active rows only)
   for (int pass = 0;; pass++) {
     double changed = 0.0;
     for (int i = 0; i < nlocal; i++) {
@@ -539,11 +540,15 @@ void FixDISPHKDK::limit_by_pushing()
   for (int i = 0; i < nlocal; i++)
     if ((atom->mask[i] & groupbit) && fix_h->is_gas(i) && limited[i] - levels > 0)
       to_push.push_back(i);
+  // forces active: the list has the rows of the active particles only; those of the
+  // others are searched when they push (the first ones here, in threads)
+  fix_h->support_rows(to_push.data(), static_cast<int>(to_push.size()));
   for (int round = 0;; round++) {
     double ghosts_raised = 0.0;
     while (!to_push.empty()) {
       const int j = to_push.back();
       to_push.pop_back();
+      if (!list.has_row(j)) fix_h->support_rows(&j, 1);
       const int bound  = limited[j] - levels;
       const int *ilist = list.neighbors(j);
       const int inum   = list.count(j);

@@ -242,7 +242,9 @@ void PairDISPH::pair_loop(int ibegin, int iend, double *fout, double *deout, Pai
   const auto row_length = [&](int i) {
     return only ? neigh.count(i) : neigh.forward_count(i);
   };
-  for (int i = ibegin; i < iend; i++) most = std::max(most, row_length(i));
+  // (an inactive row is not read: the list may not have searched it)
+  for (int i = ibegin; i < iend; i++)
+    if (!only || only[i]) most = std::max(most, row_length(i));
   std::vector<int> pj(most);
   std::vector<double> pair_data(8 * static_cast<size_t>(most));
   double *pdx = pair_data.data(), *pdy = pdx + most, *pdz = pdy + most, *prsq = pdz + most;

@@ -159,72 +159,76 @@ void SupportNeighborList::PairBuffer::ensure(size_t used, size_t need)
   capacity = grown;
 }
 
-/* the pairs of the owned atoms [chunk.first, last) into chunk.pairs; offset_[i + 1]
-   is set to the end of i's pairs counted from the chunk's start */
-void SupportNeighborList::search_chunk(Chunk &chunk, int last, const double *const *x,
-                                       const double *radius, const std::vector<int> &level_of,
-                                       const int *mask, int bit)
+/* the row of owned atom i (of the mask) at the end of `out`, from the grids of the
+   epoch and i's position and radius there */
+void SupportNeighborList::search_row(int i, RowBuffer &out)
 {
-  int n = 0;
-  for (int i = chunk.first; i < last; i++) {
-    if (mask && !(mask[i] & bit)) {
-      offset_[i + 1] = n;
+  int n            = out.used;
+  const double ri  = radius_[i];
+  const double *xb = &built_x_[3 * i];
+  const double xi = xb[0], yi = xb[1], zi = xb[2];
+  const Level &own = levels_[level_of_[i]];
+  const int n0     = n;
+  for (int l = 0; l < nlevel_; l++) {
+    const Level &lev = levels_[l];
+    if (lev.natoms == 0) continue;
+    const double reach = std::max(ri, lev.rmax) + skin_;
+    // skip a level none of whose members can be within reach
+    if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
+        yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
       continue;
-    }
-    const double ri = radius[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const Level &own = levels_[level_of[i]];
-    const int n0     = n;
-    for (int l = 0; l < nlevel_; l++) {
-      const Level &lev = levels_[l];
-      if (lev.atoms.empty()) continue;
-      const double reach = std::max(ri, lev.rmax) + skin_;
-      // skip a level none of whose members can be within reach
-      if (xi + reach < lev.lo[0] || xi - reach > lev.hi[0] || yi + reach < lev.lo[1] ||
-          yi - reach > lev.hi[1] || zi + reach < lev.lo[2] || zi - reach > lev.hi[2])
-        continue;
-      if (&lev != &own && !lev.blocks.occupied(lo_, xi, yi, zi, reach)) continue;
-      n = search((lev.rmax > COARSE_RATIO * ri) ? lev.coarse : lev.fine, i, xi, yi, zi, ri + skin_,
-                 reach, chunk.pairs, n);
-    }
-    // the entries j > i first, then the j < i, each in search order (every entry is
-    // written to both places, the ends advanced by the test: no branch)
-    int *p = chunk.pairs.data.get();
-    if (chunk.backward.size() < static_cast<size_t>(n - n0)) chunk.backward.resize(n - n0);
-    int *back = chunk.backward.data();
-    int nf = n0, nb = 0;
-    for (int k = n0; k < n; k++) {
-      const int j = p[k];
-      p[nf]       = j;
-      back[nb]    = j;
-      nf += j > i;
-      nb += j < i;
-    }
-    std::copy(back, back + nb, p + nf);
-    forward_[i]    = nf - n0;
-    offset_[i + 1] = n;
+    if (&lev != &own && !lev.blocks.occupied(lo_, xi, yi, zi, reach)) continue;
+    n = search((lev.rmax > COARSE_RATIO * ri) ? lev.coarse : lev.fine, i, xi, yi, zi, ri + skin_,
+               reach, out.pairs, n);
   }
+  // the entries j > i first, then the j < i, each in search order (every entry is
+  // written to both places, the ends advanced by the test: no branch)
+  int *p = out.pairs.data.get();
+  if (out.backward.size() < static_cast<size_t>(n - n0)) out.backward.resize(n - n0);
+  int *back = out.backward.data();
+  int nf = n0, nb = 0;
+  for (int k = n0; k < n; k++) {
+    const int j = p[k];
+    p[nf]       = j;
+    back[nb]    = j;
+    nf += j > i;
+    nb += j < i;
+  }
+  std::copy(back, back + nb, p + nf);
+  row_buffer_[i] = static_cast<int>(&out - buffers_.data());
+  row_begin_[i]  = n0;
+  count_[i]      = n - n0;
+  forward_[i]    = nf - n0;
+  out.used       = n;
 }
 
-void SupportNeighborList::build(const double *const *x, const double *radius, int nlocal, int nall,
-                                int dim, double skin, const int *mask, int bit, int nthreads)
+/* the common part of build and bin: the positions and radii of the epoch, the rows
+   forgotten (those outside the mask empty), the levels and their grids binned */
+void SupportNeighborList::start_epoch(const double *const *x, const double *radius, int nlocal,
+                                      int nall, int dim, double skin, const int *mask, int bit,
+                                      int nthreads)
 {
   radius_.assign(radius, radius + nlocal);
   skin_ = skin;
   built_x_.resize(3 * static_cast<size_t>(nlocal));
   for (int i = 0; i < nlocal; i++)
     for (int d = 0; d < 3; d++) built_x_[3 * i + d] = x[i][d];
-  offset_.assign(nlocal + 1, 0);
-  forward_.assign(nlocal, 0);
-  // chunks of equal numbers of owned atoms, CHUNKS_PER_THREAD per thread
-  nthreads     = std::max(1, nthreads);
-  chunk_atoms_ = std::max(1, nthreads == 1 ? nlocal : nlocal / (CHUNKS_PER_THREAD * nthreads) + 1);
-  const int nchunk = std::max(1, (nlocal + chunk_atoms_ - 1) / chunk_atoms_);
-  chunks_.resize(nchunk);
-  for (int c = 0; c < nchunk; c++) chunks_[c].first = c * chunk_atoms_;
   auto in_group = [mask, bit](int j) {
     return !mask || (mask[j] & bit);
   };
+  // no row yet; an owned atom outside the mask has its (empty) row in buffer 0
+  if (buffers_.empty()) buffers_.resize(1);
+  for (RowBuffer &b : buffers_) b.used = 0;
+  row_buffer_.assign(nlocal, -1);
+  row_begin_.assign(nlocal, 0);
+  count_.assign(nlocal, 0);
+  forward_.assign(nlocal, 0);
+  level_of_.assign(nlocal, -1);
+  for (int i = 0; i < nlocal; i++)
+    if (!in_group(i)) row_buffer_[i] = 0;
+  rows_ = entries_ = 0;
+  binned_          = false;
+  nthreads         = std::max(1, nthreads);
   // a pair is stored within max(R_i, R_j) + skin <= (largest radius) + skin: a ghost
   // farther than that from the box of the owned members along an axis has no pair and
   // is not binned (the ghost cutoff, from the largest h the run allows, is wider)
@@ -247,6 +251,12 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
       if (x[j][d] < olo[d] - pad || x[j][d] > ohi[d] + pad) return false;
     return true;
   };
+  nlevel_ = 0;
+  for (auto &lev : levels_) {
+    lev.rmax   = 0.0;
+    lev.natoms = 0;
+    lev.atoms.clear();
+  }
   int first = 0;
   while (first < nall && !member(first)) first++;
   if (first == nall) return;
@@ -270,19 +280,13 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
   // ratios that are powers of two, as in most test set-ups) sit at the centre of a
   // level, not on a boundary that would split one population over two levels
   const double top = rmax * std::exp2(0.5 / LEVELS_PER_OCTAVE);
-  nlevel_          = 0;
-  for (auto &lev : levels_) {
-    lev.rmax = 0.0;
-    lev.atoms.clear();
-  }
-  std::vector<int> level_of(nlocal, 0);
   for (int j = 0; j < nall; j++) {
     if (!member(j)) continue;
     int l = MAXLEVEL - 1;
     if (radius[j] > 0.0)
       l = std::min(MAXLEVEL - 1, static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
     l = std::max(l, 0);
-    if (j < nlocal) level_of[j] = l;
+    if (j < nlocal) level_of_[j] = l;
     Level &lev = levels_[l];
     if (lev.atoms.empty())
       for (int d = 0; d < 3; d++) lev.lo[d] = lev.hi[d] = x[j][d];
@@ -314,30 +318,107 @@ void SupportNeighborList::build(const double *const *x, const double *radius, in
                                             : rmax + skin;
     g.bin(x, radius, lev.atoms, lo_, hi, dim, size, skin, &g == &lev.blocks);
   }
+  // the grids hold what the search reads: the members' list is not kept (nor the
+  // grids of levels an earlier epoch had)
+  for (int l = nlevel_; l < MAXLEVEL; l++)
+    for (Grid *g : {&levels_[l].fine, &levels_[l].coarse, &levels_[l].blocks}) g->release();
+  for (int l = 0; l < nlevel_; l++) {
+    Level &lev = levels_[l];
+    lev.natoms = static_cast<int>(lev.atoms.size());
+    std::vector<int>().swap(lev.atoms);
+  }
+  binned_ = true;
+}
 
-  // search: i meets level l within max(R_i, rmax_l) + skin, each chunk of owned atoms
-  // into its own buffer, the chunks taken by the threads one at a time
+void SupportNeighborList::release_grids()
+{
+  for (int l = 0; l < nlevel_; l++) {
+    Level &lev = levels_[l];
+    for (Grid *g : {&lev.fine, &lev.coarse, &lev.blocks}) g->release();
+  }
+  binned_ = false;
+}
+
+void SupportNeighborList::build(const double *const *x, const double *radius, int nlocal, int nall,
+                                int dim, double skin, const int *mask, int bit, int nthreads)
+{
+  // chunks of equal numbers of owned atoms, CHUNKS_PER_THREAD per thread, each into
+  // its own buffer
+  nthreads = std::max(1, nthreads);
+  const int chunk_atoms =
+      std::max(1, nthreads == 1 ? nlocal : nlocal / (CHUNKS_PER_THREAD * nthreads) + 1);
+  const int nchunk = std::max(1, (nlocal + chunk_atoms - 1) / chunk_atoms);
+  buffers_.resize(nchunk);
+  start_epoch(x, radius, nlocal, nall, dim, skin, mask, bit, nthreads);
+  if (!binned_) return;
+  // search: i meets level l within max(R_i, rmax_l) + skin, the chunks taken by the
+  // threads one at a time
 #if defined(_OPENMP)
 #  pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads) if (nchunk > 1)
 #endif
   for (int c = 0; c < nchunk; c++) {
-    const int last = std::min(nlocal, chunks_[c].first + chunk_atoms_);
-    search_chunk(chunks_[c], last, x, radius, level_of, mask, bit);
+    const int last = std::min(nlocal, (c + 1) * chunk_atoms);
+    for (int i = c * chunk_atoms; i < last; i++)
+      if (level_of_[i] >= 0) search_row(i, buffers_[c]);
   }
-  // the offsets counted from each chunk's start, made global
-  int base = 0;
-  for (int c = 0; c < nchunk; c++) {
-    const int last = std::min(nlocal, chunks_[c].first + chunk_atoms_);
-    for (int i = chunks_[c].first; i < last; i++) offset_[i + 1] += base;
-    base = offset_[last];
-  }
+  for (int i = 0; i < nlocal; i++)
+    if (level_of_[i] >= 0) {
+      rows_++;
+      entries_ += count_[i];
+    }
   // the grids serve the search only: their memory (a copy of the positions and radii
   // of all owned and ghost atoms) is returned until the next build
-  for (int l = 0; l < nlevel_; l++) {
-    Level &lev = levels_[l];
-    for (Grid *g : {&lev.fine, &lev.coarse, &lev.blocks}) g->release();
-    std::vector<int>().swap(lev.atoms);
+  release_grids();
+}
+
+void SupportNeighborList::bin(const double *const *x, const double *radius, int nlocal, int nall,
+                              int dim, double skin, const int *mask, int bit, int nthreads)
+{
+  nthreads = std::max(1, nthreads);
+  if (static_cast<int>(buffers_.size()) < nthreads) buffers_.resize(nthreads);
+  start_epoch(x, radius, nlocal, nall, dim, skin, mask, bit, nthreads);
+}
+
+void SupportNeighborList::build_rows(const int *atoms, int n, int nthreads)
+{
+  std::vector<int> pending;
+  for (int k = 0; k < n; k++)
+    if (!has_row(atoms[k])) pending.push_back(atoms[k]);
+  if (pending.empty()) return;
+  assert(binned_);
+  const int npending = static_cast<int>(pending.size());
+  nthreads           = std::max(1, std::min(nthreads, static_cast<int>(buffers_.size())));
+  // chunks of the pending atoms, CHUNKS_PER_THREAD per thread; a thread appends the
+  // rows of the chunks it takes to its own buffer
+  const int chunk_atoms = nthreads == 1 ? npending : npending / (CHUNKS_PER_THREAD * nthreads) + 1;
+  const int nchunk      = (npending + chunk_atoms - 1) / chunk_atoms;
+#if defined(_OPENMP)
+#  pragma omp parallel for schedule(dynamic, 1) num_threads(nthreads) if (nchunk > 1)
+#endif
+  for (int c = 0; c < nchunk; c++) {
+    RowBuffer &out = buffers_[SPHDI::thread_index()];
+    const int last = std::min(npending, (c + 1) * chunk_atoms);
+    for (int k = c * chunk_atoms; k < last; k++) search_row(pending[k], out);
   }
+  rows_ += npending;
+  for (int i : pending) entries_ += count_[i];
+}
+
+double SupportNeighborList::memory_bytes() const
+{
+  double bytes = 0.0;
+  for (const RowBuffer &b : buffers_)
+    bytes += static_cast<double>(b.pairs.capacity + b.backward.capacity()) * sizeof(int);
+  for (const auto *v : {&row_buffer_, &row_begin_, &count_, &forward_, &level_of_})
+    bytes += static_cast<double>(v->capacity()) * sizeof(int);
+  bytes += static_cast<double>(radius_.capacity() + built_x_.capacity()) * sizeof(double);
+  for (int l = 0; l < MAXLEVEL; l++)
+    for (const Grid *g : {&levels_[l].fine, &levels_[l].coarse, &levels_[l].blocks})
+      bytes += static_cast<double>(g->start.capacity() + g->members.capacity()) * sizeof(int) +
+               static_cast<double>(g->px.capacity() + g->py.capacity() + g->pz.capacity() +
+                                   g->preach.capacity()) *
+                   sizeof(double);
+  return bytes;
 }
 
 }    // namespace SPHDI

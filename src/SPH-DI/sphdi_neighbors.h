@@ -30,10 +30,22 @@
    the owned atoms, among them), then the owned j < i, each in the order of the
    search. A loop that takes each pair once (from its smaller index) reads the first
    part alone.
+
+   Rows on demand (lazy): bin() bins the grids of all atoms at their positions and
+   radii of now (an epoch) and searches no row; build_rows() searches the rows of the
+   owned atoms asked for that have none in this epoch, from those grids and the
+   positions of the epoch, so a row searched late is the row build() would have made
+   at the epoch (the same entries in the same order), and the completeness argument
+   above (displacements since the epoch) holds for it unchanged. A row of an earlier
+   epoch is never read: bin() forgets every row (has_row). The grids stay for the
+   epoch (a copy of the members' positions and radii, ~40-80 bytes per owned and
+   ghost atom); build() frees them. Rows built by several threads land in a buffer
+   per thread, each row the same whatever the threads.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
 
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <memory>
@@ -44,14 +56,40 @@ namespace SPHDI {
 class SupportNeighborList {
  public:
   // pairs of owned atoms [0, nlocal) with all atoms [0, nall) (owned and ghost);
-  // with a mask, only atoms with (mask[j] & bit) take part (the others get no pairs)
+  // with a mask, only atoms with (mask[j] & bit) take part (the others get no pairs):
+  // every row searched, the grids freed after
   void build(const double *const *x, const double *radius, int nlocal, int nall, int dim,
              double skin, const int *mask = nullptr, int bit = 0, int nthreads = 1);
+  // the same epoch as build, but no row searched: the grids are kept for build_rows
+  // (an owned atom outside the mask has its empty row at once)
+  void bin(const double *const *x, const double *radius, int nlocal, int nall, int dim, double skin,
+           const int *mask = nullptr, int bit = 0, int nthreads = 1);
+  // after bin: the rows of atoms[0 .. n) (owned) that have none in this epoch, each
+  // the row build() would have made at the epoch
+  void build_rows(const int *atoms, int n, int nthreads = 1);
+  // whether owned atom i has its row in this epoch (every row after build)
+  bool has_row(int i) const { return row_buffer_[i] >= 0; }
+  // rows searched in this epoch (the atoms of the mask), and their entries
+  long long rows() const { return rows_; }
+  long long size() const { return entries_; }
 
-  int count(int i) const { return offset_[i + 1] - offset_[i]; }
+  int count(int i) const
+  {
+    assert(has_row(i));
+    return count_[i];
+  }
   // the first forward_count(i) entries of neighbors(i) are the j > i (in the order of
   // the search), the others the owned j < i: a loop over each pair once reads those alone
-  int forward_count(int i) const { return forward_[i]; }
+  int forward_count(int i) const
+  {
+    assert(has_row(i));
+    return forward_[i];
+  }
+  const int *neighbors(int i) const
+  {
+    assert(has_row(i));
+    return buffers_[row_buffer_[i]].pairs.data.get() + row_begin_[i];
+  }
   // |x_i - x_i at the build| of owned atom i
   double displacement(int i, const double *const *x) const
   {
@@ -65,15 +103,11 @@ class SupportNeighborList {
   {
     return radius_[i] + skin_ - displacement_i - max_displacement;
   }
-  const int *neighbors(int i) const
-  {
-    const Chunk &c = chunks_[i / chunk_atoms_];
-    return c.pairs.data.get() + (offset_[i] - offset_[c.first]);
-  }
-  long long size() const { return offset_.empty() ? 0 : offset_.back(); }
   // radius each owned atom had when the list was built, and the skin
   double built_radius(int i) const { return radius_[i]; }
   double skin() const { return skin_; }
+  // bytes held: rows, grids (kept between bin and the next epoch), per-atom arrays
+  double memory_bytes() const;
 
  private:
   // atoms of one level binned in cells, with a contiguous copy of what the search reads.
@@ -104,7 +138,8 @@ class SupportNeighborList {
   struct Level {
     double rmax  = 0.0;
     double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {0.0, 0.0, 0.0};    // members' bounding box
-    std::vector<int> atoms;
+    std::vector<int> atoms;                                     // (until its grids are binned)
+    int natoms = 0;
     Grid fine, coarse, blocks;
   };
   static constexpr int LEVELS_PER_OCTAVE = 3;
@@ -122,28 +157,33 @@ class SupportNeighborList {
     size_t capacity = 0;
     void ensure(size_t used, size_t need);    // keeping the first `used` entries
   };
-  // the pairs of the owned atoms [first, next chunk's first): those of atom i at
-  // pairs.data[offset_[i] - offset_[first], ...); a rebuild reuses the buffer
-  struct Chunk {
-    int first = 0;
+  // rows of owned atoms, one after the other: a chunk's (build) or a thread's (build_rows);
+  // a new epoch reuses the buffer
+  struct RowBuffer {
     PairBuffer pairs;
+    int used = 0;
     std::vector<int> backward;    // scratch of the split of one atom's entries
   };
-  std::vector<Chunk> chunks_;    // chunk c: the owned atoms [c chunk_atoms_, (c + 1) chunk_atoms_)
-  int chunk_atoms_ = 1;
+  std::vector<RowBuffer> buffers_;
   // chunks per thread: the threads take them one at a time (a thread that gets less
   // of a core, on a busy machine, takes fewer)
   static constexpr int CHUNKS_PER_THREAD = 8;
-  std::vector<int> offset_;
-  std::vector<int> forward_;    // entries j > i of owned atom i (they come first)
+  // the row of owned atom i: buffers_[row_buffer_[i]] from row_begin_[i] (-1: none yet
+  // in this epoch), count_[i] entries, the first forward_[i] of them j > i
+  std::vector<int> row_buffer_, row_begin_, count_, forward_;
+  long long rows_ = 0, entries_ = 0;
   std::vector<double> radius_;
   std::vector<double> built_x_;    // positions of the owned atoms at the build
+  std::vector<int> level_of_;      // level of each owned atom (-1: outside the mask)
   double skin_ = 0.0;
   Level levels_[MAXLEVEL];
   int nlevel_   = 0;
   double lo_[3] = {0.0, 0.0, 0.0};
-  void search_chunk(Chunk &chunk, int last, const double *const *x, const double *radius,
-                    const std::vector<int> &level_of, const int *mask, int bit);
+  bool binned_  = false;    // the grids of this epoch exist (bin, until the next epoch)
+  void start_epoch(const double *const *x, const double *radius, int nlocal, int nall, int dim,
+                   double skin, const int *mask, int bit, int nthreads);
+  void release_grids();
+  void search_row(int i, RowBuffer &out);
   int search(const Grid &g, int self, double xi, double yi, double zi, double ri_reach,
              double reach, PairBuffer &out, int n) const;
 };

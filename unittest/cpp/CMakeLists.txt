@@ -31,6 +31,8 @@ sphdi_unit_test(density sphdi_density.cpp)
 # the neighbor list kept over steps, built by one or several threads: LAMMPS-free
 sphdi_unit_test(neighbors sphdi_neighbors.cpp)
 sphdi_openmp(test_neighbors)
+# with its asserts (a row read only in the epoch it was searched in), whatever the build type
+target_compile_options(test_neighbors PRIVATE -UNDEBUG)
 
 # the plugin inside a real LAMMPS instance, through the C library API
 add_executable(test_plugin test_plugin.cpp)

@@ -1,11 +1,14 @@
 // SPH-DI support neighbor list: the pairs against a brute-force search, with and
 // without a mask (the gas of fix disph/h's group: other atoms get no pairs and are
-// nobody's neighbor), built by one or several threads (the same list, pair by pair).
+// nobody's neighbor), built by one or several threads (the same list, pair by pair),
+// and with the rows searched on demand (bin, then build_rows: the rows of an eager
+// build, entry by entry, also for atoms that moved since the epoch).
 #include "sphdi_neighbors.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <numeric>
 #include <random>
 #include <set>
 #include <vector>
@@ -207,3 +210,134 @@ TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
   EXPECT_GT(missed_by_stale, 100);
   EXPECT_GT(checked_pairs, steps * nlocal);
 }
+
+namespace {
+
+// the rows asked for in rounds of random subsets (some asked for again), built by
+// `nthreads` threads, while the atoms move away from the positions of the epoch
+void expect_lazy_rows_equal_eager(bool masked, int nthreads)
+{
+  const int n = 2000, nlocal = 1500;
+  Points p        = random_points(n, 17);
+  const int *mask = masked ? p.mask.data() : nullptr;
+  SPHDI::SupportNeighborList eager, lazy;
+  eager.build(p.rows.data(), p.radius.data(), nlocal, n, 3, 0.2, mask, 1, 1);
+  lazy.bin(p.rows.data(), p.radius.data(), nlocal, n, 3, 0.2, mask, 1, nthreads);
+  for (int i = 0; i < nlocal; i++)    // outside the mask: the empty row at once
+    ASSERT_EQ(lazy.has_row(i), masked && !(p.mask[i] & 1)) << "atom " << i;
+  std::mt19937 rng(5);
+  std::vector<int> order(nlocal);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  int asked = 0;
+  for (int round = 0; asked < nlocal; round++) {
+    const int take = std::min(nlocal - asked, 37 + 150 * round);
+    std::vector<int> atoms(order.begin() + asked, order.begin() + asked + take);
+    if (asked > 0) atoms.push_back(order[0]);    // a row it has already
+    std::sort(atoms.begin(), atoms.end());
+    lazy.build_rows(atoms.data(), static_cast<int>(atoms.size()), nthreads);
+    asked += take;
+    for (double &v : p.storage) v += 0.01 * ((&v - p.storage.data()) % 7 - 3);    // they move
+  }
+  ASSERT_EQ(lazy.size(), eager.size());
+  ASSERT_EQ(lazy.rows(), eager.rows());
+  for (int i = 0; i < nlocal; i++) {
+    ASSERT_TRUE(lazy.has_row(i));
+    ASSERT_EQ(lazy.count(i), eager.count(i)) << "atom " << i;
+    ASSERT_EQ(lazy.forward_count(i), eager.forward_count(i)) << "atom " << i;
+    for (int k = 0; k < eager.count(i); k++)
+      ASSERT_EQ(lazy.neighbors(i)[k], eager.neighbors(i)[k]) << "atom " << i << " entry " << k;
+  }
+  EXPECT_GT(eager.size(), 10LL * nlocal / (masked ? 3 : 1));
+  // a new epoch forgets the rows
+  lazy.bin(p.rows.data(), p.radius.data(), nlocal, n, 3, 0.2, mask, 1, nthreads);
+  EXPECT_EQ(lazy.rows(), 0);
+  EXPECT_FALSE(lazy.has_row(1));
+}
+
+}    // namespace
+
+TEST(SupportNeighborList, RowsOnDemandAreTheRowsOfTheEagerBuild)
+{
+  expect_lazy_rows_equal_eager(false, 1);
+  expect_lazy_rows_equal_eager(true, 1);
+  expect_lazy_rows_equal_eager(false, 2);
+  expect_lazy_rows_equal_eager(true, 3);
+}
+
+// the test above with rows on demand: bin at every epoch, and at every step only the
+// rows of a random third of the owned atoms (the active ones) are asked for and
+// checked against the brute force
+TEST(SupportNeighborList, RowsOnDemandMissNoPairWhileTheSkinTestHolds)
+{
+  const int n = 300, nlocal = 200, steps = 100;
+  const double skin = 0.3, margin = 0.05;
+  Moving m = moving_points(n, 23);
+  SPHDI::SupportNeighborList list;
+  std::vector<double> built_x, radius(n);
+  auto bin = [&] {
+    for (int j = 0; j < n; j++) radius[j] = m.support[j] * (1.0 + margin);
+    list.bin(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
+    built_x = m.p.storage;
+  };
+  bin();
+  std::mt19937 rng(3);
+  int builds = 1, checked_pairs = 0, late_rows = 0;
+  for (int step = 0; step < steps; step++) {
+    for (int k = 0; k < 3 * n; k++) m.p.storage[k] += m.velocity[k];
+    for (int i = 0; i < n; i++) m.support[i] *= 1.0 + m.growth[i];
+    double max_d = 0.0, max_excess = -1e300;
+    std::vector<double> d(n);
+    for (int j = 0; j < n; j++) {
+      double d2 = 0.0;
+      for (int k = 0; k < 3; k++)
+        d2 += (m.p.storage[3 * j + k] - built_x[3 * j + k]) *
+              (m.p.storage[3 * j + k] - built_x[3 * j + k]);
+      d[j]       = std::sqrt(d2);
+      max_d      = std::max(max_d, d[j]);
+      max_excess = std::max(max_excess, m.support[j] - radius[j] + d[j]);
+    }
+    if (max_excess + max_d > skin) {
+      bin();
+      builds++;
+      std::fill(d.begin(), d.end(), 0.0);
+      max_d = 0.0;
+    }
+    std::vector<int> active;
+    for (int i = 0; i < nlocal; i++)
+      if (rng() % 3 == 0) active.push_back(i);
+    for (int i : active) late_rows += !list.has_row(i) && max_d > 0.0;
+    list.build_rows(active.data(), static_cast<int>(active.size()), 2);
+    for (int i : active) {
+      std::set<int> have(list.neighbors(i), list.neighbors(i) + list.count(i));
+      const double complete = list.complete_radius(i, d[i], max_d);
+      EXPECT_GE(complete, m.support[i]) << "atom " << i << " step " << step;
+      for (int j = 0; j < n; j++) {
+        if (j == i) continue;
+        const double r = distance(m.p, i, j);
+        if (r < std::max(m.support[i], m.support[j]) || r < complete) {
+          EXPECT_TRUE(have.count(j)) << "pair " << i << " " << j << " missed at step " << step;
+          checked_pairs++;
+        }
+      }
+    }
+  }
+  EXPECT_LT(builds, steps / 4);
+  EXPECT_GT(builds, 3);
+  EXPECT_GT(late_rows, nlocal);    // many rows were searched after their atoms moved
+  EXPECT_GT(checked_pairs, steps * nlocal / 3);
+}
+
+#ifndef NDEBUG
+// a row not searched in this epoch is not read (a debug build's assert)
+TEST(SupportNeighborListDeathTest, ARowOfNoEpochIsNotRead)
+{
+  Points p = random_points(1000, 3);
+  SPHDI::SupportNeighborList list;
+  list.bin(p.rows.data(), p.radius.data(), 800, 1000, 3, 0.2);
+  const int atom = 5;
+  list.build_rows(&atom, 1);
+  EXPECT_GT(list.count(atom), 0);
+  EXPECT_DEATH(list.neighbors(6), "has_row");
+}
+#endif

@@ -362,3 +362,43 @@ def test_forces_active_refuses_a_time_dependent_switch(gas, tmp_path):
     with pytest.raises(RuntimeError, match=r"time-dependent viscosity switch is not available with fix disph/kdk "
                                            r"forces active"):
         lmp_mpi(1, text, str(tmp_path))
+
+
+def rows_searched(log):
+    """The rows of fix disph/h's list searched in the run (its end-of-run line)."""
+    import re
+
+    return float(re.search(r"([0-9.eE+]+) list rows searched", log)[1])
+
+
+@pytest.mark.parametrize("nprocs, threads, limiter", [(1, 1, "1"), (2, 1, "1"), (1, 2, "1"), (1, 1, "no")])
+def test_rows_on_demand_give_the_run_of_every_row(hot_spot, tmp_path, nprocs, threads, limiter):
+    """forces active: fix disph/h's list bins the particles at each build but searches
+    a row only when it is read (the active particles' for the h solve and the pairs,
+    the pushing particles' for the limiter), from the positions of the build: the
+    rows of a build of every row (fix disph/h rows all), so the same run to the bit
+    (thermo and final state, with wake-ups), on 1 and 2 ranks and 2 threads. Rows
+    searched, measured: 14686 of 15872 with limiter 1 (the pushes of the particles
+    two bins deeper than others read most rows), 6884 of 15360 without the limiter:
+    at most one per particle-update (6584) and the rows of the setup (512)."""
+    logs, final = {}, {}
+    for rows in ("needed", "all"):
+        where = tmp_path / rows
+        where.mkdir()
+        (where / "gas.data").write_bytes((hot_spot / "gas.data").read_bytes())
+        text = script(f"disph/kdk bins 6 limiter {limiter} forces active", 40).replace(
+            "fix h all disph/h 40", f"fix h all disph/h 40 rows {rows}")
+        logs[rows] = lmp_mpi(nprocs, f"package omp {threads}\n" + text, str(where))
+        final[rows] = read_last_dump(where / "final.dump")
+    a, b = thermo(logs["needed"]), thermo(logs["all"])
+    assert len(a) == 41 and np.array_equal(a, b)
+    updates = a[-1, 7]
+    assert updates < 0.6 * 512 * 40    # not every particle is active at a time
+    for c in COLUMNS:
+        assert np.array_equal(final["needed"][c], final["all"][c]), c
+    needed, every = rows_searched(logs["needed"]), rows_searched(logs["all"])
+    print(f"{nprocs} ranks, {threads} threads, limiter {limiter}: rows searched {needed:.0f} of {every:.0f}, "
+          f"{updates:.0f} updates")
+    assert needed < every
+    if limiter == "no":
+        assert needed <= updates + 512 and needed < 0.5 * every
