@@ -114,8 +114,28 @@ PairDISPH::~PairDISPH()
   memory->destroy(balsaraw);
 }
 
+/* forces active: the active owned atoms, and the atoms the pair loop reads the
+   per-particle terms of (the active ones and the entries of their rows; the rows of
+   the others may not exist in the support list, and their terms are not needed) */
+void PairDISPH::flag_active(int nall)
+{
+  const int nlocal = atom->nlocal;
+  active_flags.resize(nlocal);
+  for (int i = 0; i < nlocal; i++) active_flags[i] = integrator->is_active(i);
+  term_flags.assign(nall, 0);
+  const SPHDI::SupportNeighborList &neigh = fix_h->support_neighbors();
+  char *flag                              = term_flags.data();
+  for (int i = 0; i < nlocal; i++) {
+    if (!active_flags[i]) continue;
+    flag[i]          = 1;
+    const int *jlist = neigh.neighbors(i);
+    const int jnum   = neigh.count(i);
+    for (int jj = 0; jj < jnum; jj++) flag[jlist[jj]] = 1;
+  }
+}
+
 /* per-particle terms for owned and ghost atoms: divisions and powers once per
-   particle instead of per pair */
+   particle instead of per pair (forces active: of the flagged atoms only) */
 void PairDISPH::particle_terms(int nall)
 {
   if (nall > nmax) {
@@ -148,12 +168,14 @@ void PairDISPH::particle_terms(int nall)
     cond_p.assign(cond_u.size(), 0.0);
   }
   const int nthreads = comm->nthreads;
+  const char *needed = integrator ? term_flags.data() : nullptr;
   auto loop          = [&](auto gas) {
     const int dim = domain->dimension;
 #if defined(_OPENMP)
 #  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
 #endif
     for (int i = 0; i < nall; i++) {
+      if (needed && !needed[i]) continue;
       if (!gas(i)) {    // in no pair: no terms
         hinvw[i] = gnormw[i] = qw[i] = rhow[i] = massw[i] = alphaw[i] = 0.0;
         balsaraw[i]                                                   = 1.0;
@@ -415,10 +437,6 @@ template <SPHDI::KernelType T, bool TC92, bool EVFLAG, bool COSMO> bigint PairDI
     if (static_cast<int>(buf.size()) < 4 * nlocal) buf.resize(4 * static_cast<size_t>(atom->nmax));
   double *f     = nlocal > 0 ? atom->f[0] : nullptr;
   double *desph = atom->desph;
-  if (integrator) {
-    active_flags.resize(nlocal);
-    for (int i = 0; i < nlocal; i++) active_flags[i] = integrator->is_active(i);
-  }
 
 #if defined(_OPENMP)
 #  pragma omp parallel num_threads(nthreads) if (nthreads > 1)
@@ -470,6 +488,7 @@ void PairDISPH::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
   const int nlocal = atom->nlocal;
+  if (integrator) flag_active(nlocal + atom->nghost);
   particle_terms(nlocal + atom->nghost);
 
   // the pair loop is instantiated per kernel and gradient, so the kernel shape
@@ -1000,7 +1019,8 @@ void *PairDISPH::extract(const char *name, int &dim)
 double PairDISPH::memory_usage()
 {
   double bytes = Pair::memory_usage() + 7.0 * nmax * sizeof(double) +
-                 (cond_u.capacity() + cond_p.capacity()) * sizeof(double) + active_flags.capacity();
+                 (cond_u.capacity() + cond_p.capacity()) * sizeof(double) +
+                 active_flags.capacity() + term_flags.capacity();
   for (const auto &buf : thread_rates) bytes += buf.capacity() * sizeof(double);
   return bytes;
 }

@@ -75,9 +75,10 @@ class PairDISPH : public Pair {
   double *gamma;        // per type, 1..ntypes
   double cut_global;    // 2 hmax from fix disph/h
   FixDISPHH *fix_h;
-  const class FixDISPHKDK *integrator;        // with forces active: the active particles only
-  std::vector<char> active_flags;             // of the owned atoms, this force evaluation
-  bool energy_predicted = false;              // the integrator predicts esph to the end of the step
+  const class FixDISPHKDK *integrator;    // with forces active: the active particles only
+  std::vector<char> active_flags;         // of the owned atoms, this force evaluation
+  std::vector<char> term_flags;     // forces active: the atoms whose per-particle terms are read
+  bool energy_predicted = false;    // the integrator predicts esph to the end of the step
   const SPHDI::ComovingFactors *comoving_;    // of fix disph/cosmo, nullptr without
   static const SPHDI::ComovingFactors static_factors;
 
@@ -106,6 +107,7 @@ class PairDISPH : public Pair {
   double read_gamma_file(const char *file);
   int parse_switch(int narg, char **arg, int iarg);
   void particle_terms(int nall);
+  void flag_active(int nall);
   void check_time_integration();
   void resolve_exponent();
   int pair_threads() const;
