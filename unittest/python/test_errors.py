@@ -172,6 +172,7 @@ DT = "fix i all sph\nfix dt all disph/dt {}"
     (dict(fix="fix h all disph/h 32 kappamax 1"), r"kappamax must be > 1, got 1"),
     (dict(fix="fix h all disph/h 32 kappamax -5"), r"kappamax must be > 1, got -5"),
     (dict(fix="fix h all disph/h 32 kappamax"), r"keyword 'kappamax' needs a value"),
+    (dict(fix="fix h all disph/h 32 rows some"), r"Fix disph/h: rows must be needed or all, got some"),
     (dict(integrate=DT.format("0")), r"CFL must be in \(0,1\], got 0"),
     (dict(integrate=DT.format("1.5")), r"CFL must be in \(0,1\], got 1.5"),
     (dict(integrate=DT.format("0.3 dtmin -1")), r"dtmin must be >= 0, got -1"),
