@@ -257,16 +257,15 @@ void SupportNeighborList::start_epoch(const double *const *x, const double *radi
     lev.natoms = 0;
     lev.atoms.clear();
   }
-  int first = 0;
-  while (first < nall && !member(first)) first++;
-  if (first == nall) return;
-
-  // bounding box of the member atoms, largest radius, smallest owned radius
-  double hi[3];
-  for (int d = 0; d < 3; d++) lo_[d] = hi[d] = x[first][d];
+  // the members (ascending), their bounding box, largest radius, smallest owned radius
+  std::vector<int> members;
+  members.reserve(nall);
+  double hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int d = 0; d < 3; d++) lo_[d] = INFINITY;
   double rmax = 0.0, rmin_owned = INFINITY;
-  for (int j = first; j < nall; j++) {
+  for (int j = 0; j < nall; j++) {
     if (!member(j)) continue;
+    members.push_back(j);
     for (int d = 0; d < 3; d++) {
       lo_[d] = std::min(lo_[d], x[j][d]);
       hi[d]  = std::max(hi[d], x[j][d]);
@@ -274,18 +273,29 @@ void SupportNeighborList::start_epoch(const double *const *x, const double *radi
     rmax = std::max(rmax, radius[j]);
     if (j < nlocal) rmin_owned = std::min(rmin_owned, radius[j]);
   }
+  if (members.empty()) return;
 
   // levels: radius in (top 2^-((l+1)/k), top 2^-(l/k)], k levels per octave, with
   // top = rmax 2^(1/2k): radii a power of 2^(1/k) below rmax (the h of density
   // ratios that are powers of two, as in most test set-ups) sit at the centre of a
-  // level, not on a boundary that would split one population over two levels
+  // level, not on a boundary that would split one population over two levels.
+  // Counted first, so that each level's list is allocated once
   const double top = rmax * std::exp2(0.5 / LEVELS_PER_OCTAVE);
-  for (int j = 0; j < nall; j++) {
-    if (!member(j)) continue;
-    int l = MAXLEVEL - 1;
+  std::vector<unsigned char> level_of_member(members.size());
+  int count[MAXLEVEL] = {0};
+  for (size_t k = 0; k < members.size(); k++) {
+    const int j = members[k];
+    int l       = MAXLEVEL - 1;
     if (radius[j] > 0.0)
       l = std::min(MAXLEVEL - 1, static_cast<int>(LEVELS_PER_OCTAVE * std::log2(top / radius[j])));
-    l = std::max(l, 0);
+    l                  = std::max(l, 0);
+    level_of_member[k] = static_cast<unsigned char>(l);
+    count[l]++;
+  }
+  for (int l = 0; l < MAXLEVEL; l++) levels_[l].atoms.reserve(count[l]);
+  for (size_t k = 0; k < members.size(); k++) {
+    const int j = members[k];
+    const int l = level_of_member[k];
     if (j < nlocal) level_of_[j] = l;
     Level &lev = levels_[l];
     if (lev.atoms.empty())
