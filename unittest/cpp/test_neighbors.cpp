@@ -148,69 +148,6 @@ double distance(const Points &p, int i, int j)
 
 }    // namespace
 
-TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
-{
-  const int n = 300, nlocal = 200, steps = 100;
-  const double skin = 0.3, margin = 0.05;
-  Moving m = moving_points(n, 11);
-  SPHDI::SupportNeighborList list, stale;    // stale: the first list, never rebuilt
-  std::vector<double> built_x, radius(n);
-  auto build = [&] {
-    for (int j = 0; j < n; j++) radius[j] = m.support[j] * (1.0 + margin);
-    list.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
-    built_x = m.p.storage;
-  };
-  build();
-  stale.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin);
-  int builds = 1, checked_pairs = 0, missed_by_stale = 0;
-  for (int step = 0; step < steps; step++) {
-    for (int k = 0; k < 3 * n; k++) m.p.storage[k] += m.velocity[k];
-    for (int i = 0; i < n; i++) m.support[i] *= 1.0 + m.growth[i];
-    // the test, over all atoms (the "ghosts" here move on their own)
-    double max_d = 0.0, max_excess = -1e300;
-    std::vector<double> d(n);
-    for (int j = 0; j < n; j++) {
-      double d2 = 0.0;
-      for (int k = 0; k < 3; k++)
-        d2 += (m.p.storage[3 * j + k] - built_x[3 * j + k]) *
-              (m.p.storage[3 * j + k] - built_x[3 * j + k]);
-      d[j]       = std::sqrt(d2);
-      max_d      = std::max(max_d, d[j]);
-      max_excess = std::max(max_excess, m.support[j] - radius[j] + d[j]);
-    }
-    for (int i = 0; i < nlocal; i++)
-      ASSERT_NEAR(list.displacement(i, m.p.rows.data()), d[i], 1e-12);
-    const bool expired = max_excess + max_d > skin;
-    if (expired) {
-      build();
-      builds++;
-      std::fill(d.begin(), d.end(), 0.0);
-      max_d = 0.0;
-    }
-    for (int i = 0; i < nlocal; i++) {
-      std::set<int> have(list.neighbors(i), list.neighbors(i) + list.count(i));
-      std::set<int> have_stale(stale.neighbors(i), stale.neighbors(i) + stale.count(i));
-      const double complete = list.complete_radius(i, d[i], max_d);
-      EXPECT_GE(complete, m.support[i]) << "atom " << i << " step " << step;
-      for (int j = 0; j < n; j++) {
-        if (j == i) continue;
-        const double r = distance(m.p, i, j);
-        if (r < std::max(m.support[i], m.support[j]) || r < complete) {
-          EXPECT_TRUE(have.count(j)) << "pair " << i << " " << j << " missed at step " << step;
-          checked_pairs++;
-        }
-        if (r < std::max(m.support[i], m.support[j]) && !have_stale.count(j)) missed_by_stale++;
-      }
-    }
-  }
-  // the list was kept over several steps and did expire, and the motion is large
-  // enough that a list never rebuilt misses pairs (the check can fail)
-  EXPECT_LT(builds, steps / 4);
-  EXPECT_GT(builds, 3);
-  EXPECT_GT(missed_by_stale, 100);
-  EXPECT_GT(checked_pairs, steps * nlocal);
-}
-
 namespace {
 
 // the rows asked for in rounds of random subsets (some asked for again), built by
@@ -265,27 +202,34 @@ TEST(SupportNeighborList, RowsOnDemandAreTheRowsOfTheEagerBuild)
   expect_lazy_rows_equal_eager(true, 3);
 }
 
-// the test above with rows on demand: bin at every epoch, and at every step only the
-// rows of a random third of the owned atoms (the active ones) are asked for and
-// checked against the brute force
-TEST(SupportNeighborList, RowsOnDemandMissNoPairWhileTheSkinTestHolds)
+namespace {
+
+// the list kept while the skin test holds; with rows on demand it is binned at each
+// epoch and at every step only the rows of a random third of the owned atoms (the
+// active ones) are asked for and checked (the others' would be searched late)
+void expect_no_missed_pair(bool on_demand, unsigned seed)
 {
   const int n = 300, nlocal = 200, steps = 100;
   const double skin = 0.3, margin = 0.05;
-  Moving m = moving_points(n, 23);
-  SPHDI::SupportNeighborList list;
+  Moving m = moving_points(n, seed);
+  SPHDI::SupportNeighborList list, stale;    // stale: the first list, never rebuilt
   std::vector<double> built_x, radius(n);
-  auto bin = [&] {
+  auto build = [&] {
     for (int j = 0; j < n; j++) radius[j] = m.support[j] * (1.0 + margin);
-    list.bin(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
+    if (on_demand)
+      list.bin(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
+    else
+      list.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin, nullptr, 0, 2);
     built_x = m.p.storage;
   };
-  bin();
+  build();
+  stale.build(m.p.rows.data(), radius.data(), nlocal, n, 3, skin);
   std::mt19937 rng(3);
-  int builds = 1, checked_pairs = 0, late_rows = 0;
+  int builds = 1, checked_pairs = 0, missed_by_stale = 0, late_rows = 0;
   for (int step = 0; step < steps; step++) {
     for (int k = 0; k < 3 * n; k++) m.p.storage[k] += m.velocity[k];
     for (int i = 0; i < n; i++) m.support[i] *= 1.0 + m.growth[i];
+    // the test, over all atoms (the "ghosts" here move on their own)
     double max_d = 0.0, max_excess = -1e300;
     std::vector<double> d(n);
     for (int j = 0; j < n; j++) {
@@ -297,19 +241,25 @@ TEST(SupportNeighborList, RowsOnDemandMissNoPairWhileTheSkinTestHolds)
       max_d      = std::max(max_d, d[j]);
       max_excess = std::max(max_excess, m.support[j] - radius[j] + d[j]);
     }
-    if (max_excess + max_d > skin) {
-      bin();
+    for (int i = 0; i < nlocal; i++)
+      ASSERT_NEAR(list.displacement(i, m.p.rows.data()), d[i], 1e-12);
+    const bool expired = max_excess + max_d > skin;
+    if (expired) {
+      build();
       builds++;
       std::fill(d.begin(), d.end(), 0.0);
       max_d = 0.0;
     }
-    std::vector<int> active;
+    std::vector<int> checked;
     for (int i = 0; i < nlocal; i++)
-      if (rng() % 3 == 0) active.push_back(i);
-    for (int i : active) late_rows += !list.has_row(i) && max_d > 0.0;
-    list.build_rows(active.data(), static_cast<int>(active.size()), 2);
-    for (int i : active) {
+      if (!on_demand || rng() % 3 == 0) checked.push_back(i);
+    if (on_demand) {
+      for (int i : checked) late_rows += !list.has_row(i) && max_d > 0.0;
+      list.build_rows(checked.data(), static_cast<int>(checked.size()), 2);
+    }
+    for (int i : checked) {
       std::set<int> have(list.neighbors(i), list.neighbors(i) + list.count(i));
+      std::set<int> have_stale(stale.neighbors(i), stale.neighbors(i) + stale.count(i));
       const double complete = list.complete_radius(i, d[i], max_d);
       EXPECT_GE(complete, m.support[i]) << "atom " << i << " step " << step;
       for (int j = 0; j < n; j++) {
@@ -319,13 +269,31 @@ TEST(SupportNeighborList, RowsOnDemandMissNoPairWhileTheSkinTestHolds)
           EXPECT_TRUE(have.count(j)) << "pair " << i << " " << j << " missed at step " << step;
           checked_pairs++;
         }
+        if (r < std::max(m.support[i], m.support[j]) && !have_stale.count(j)) missed_by_stale++;
       }
     }
   }
+  // the list was kept over several steps and did expire, and the motion is large
+  // enough that a list never rebuilt misses pairs (the check can fail); on demand,
+  // many rows were searched after their atoms had moved
   EXPECT_LT(builds, steps / 4);
   EXPECT_GT(builds, 3);
-  EXPECT_GT(late_rows, nlocal);    // many rows were searched after their atoms moved
-  EXPECT_GT(checked_pairs, steps * nlocal / 3);
+  EXPECT_GT(missed_by_stale, on_demand ? 30 : 100);
+  EXPECT_GT(checked_pairs, steps * nlocal / (on_demand ? 3 : 1));
+  if (on_demand) EXPECT_GT(late_rows, nlocal);
+}
+
+}    // namespace
+
+TEST(SupportNeighborList, ReusedListMissesNoPairWhileTheSkinTestHolds)
+{
+  expect_no_missed_pair(false, 11);
+}
+
+// rows on demand: each row searched from the positions of the epoch, late
+TEST(SupportNeighborList, RowsOnDemandMissNoPairWhileTheSkinTestHolds)
+{
+  expect_no_missed_pair(true, 23);
 }
 
 #ifndef NDEBUG
