@@ -346,6 +346,7 @@ void SupportNeighborList::release_grids()
     Level &lev = levels_[l];
     for (Grid *g : {&lev.fine, &lev.coarse, &lev.blocks}) g->release();
   }
+  std::vector<int>().swap(level_of_);
   binned_ = false;
 }
 

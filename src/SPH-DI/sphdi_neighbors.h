@@ -39,8 +39,8 @@
    above (displacements since the epoch) holds for it unchanged. A row of an earlier
    epoch is never read: bin() forgets every row (has_row). The grids stay for the
    epoch (a copy of the members' positions and radii: 64 bytes per owned atom on a
-   3-D blast of 13500 on one rank); build() frees them. Rows built by several threads land in a
-   buffer per thread, each row the same whatever the threads.
+   3-D blast of 13500 on one rank); build() frees them. Rows built by several threads
+   land in a buffer per thread, each row the same whatever the threads.
 */
 #ifndef SPHDI_NEIGHBORS_H
 #define SPHDI_NEIGHBORS_H
