@@ -61,7 +61,7 @@ const StepArray STEP_ARRAYS[] = {
 }    // namespace
 
 FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), dlnh_dt2(nullptr), alpha(nullptr),
+    Fix(lmp, narg, arg), h(nullptr), dlnh_dt(nullptr), history(nullptr), alpha(nullptr),
     divv_prev(nullptr), y(nullptr), grad_h_factor(nullptr), balsara(nullptr), yt(nullptr),
     number_density(nullptr), divv(nullptr), curlv(nullptr), signal_velocity(nullptr),
     neighbors(nullptr), x_weight(nullptr), xt_weight(nullptr), sound_speed(nullptr), saved(nullptr),
@@ -133,7 +133,7 @@ FixDISPHH::FixDISPHH(LAMMPS *lmp, int narg, char **arg) :
   create_attribute = 1;
   force_reneighbor = 1;    // a reneighbor is asked for when the ghost cutoff must grow
   next_reneighbor  = -1;
-  maxexchange      = NEXCHANGE + SAVED_FLAG;
+  maxexchange      = NEXCHANGE + NSAVED - 1;
   comm_forward     = 5;
   vector_flag      = 1;
   size_vector      = VECTOR_LENGTH;
@@ -152,7 +152,7 @@ FixDISPHH::~FixDISPHH()
   atom->delete_callback(id, Atom::RESTART);
   memory->destroy(h);
   memory->destroy(dlnh_dt);
-  memory->destroy(dlnh_dt2);
+  memory->destroy(history);
   memory->destroy(alpha);
   memory->destroy(divv_prev);
   memory->destroy(saved);
@@ -211,9 +211,9 @@ void FixDISPHH::init()
   illconditioned_run.reset();
   cfl_violations = 0;
   list_seconds = solve_seconds = 0.0;
-  limit_growths = immediate_growths = list_builds = list_rows = solves_run = 0;
-  iterations_run                                                           = 0.0;
-  next_reneighbor                                                          = -1;
+  limit_growths = immediate_growths = list_builds = list_rows = solves_run = solves_setup = 0;
+  iterations_run = iterations_setup = 0.0;
+  next_reneighbor                   = -1;
   // the ghost atoms are valid while no atom has moved half the skin since the last
   // reneighboring: LAMMPS must check that before every step (the support list
   // tests itself, list_expired)
@@ -451,7 +451,13 @@ void FixDISPHH::setup_pre_force(int)
       }
       vest[i][k] = v[i][k];
     }
-    if (continuing) atom->esph[i] = saved[i][SAVED_EFORCE];
+    if (continuing) {
+      atom->esph[i]               = saved[i][SAVED_EFORCE];
+      history[i][HISTORY_D1]      = saved[i][SAVED_D1];
+      history[i][HISTORY_D2]      = saved[i][SAVED_D2];
+      history[i][HISTORY_SPAN]    = saved[i][SAVED_SPAN];
+      history[i][HISTORY_ELAPSED] = saved[i][SAVED_ELAPSED];
+    }
   }
   comm_mode = COMM_VEST;
   comm->forward_comm(this, 4);
@@ -499,9 +505,12 @@ void FixDISPHH::save_state()
       row[SAVED_V + k]    = v[i][k];
       row[SAVED_VEST + k] = vest[i][k];
     }
-    row[SAVED_E]        = atom->esph[i];
-    row[SAVED_DLNH_DT2] = dlnh_dt2[i];
-    row[SAVED_FLAG]     = 1.0;
+    row[SAVED_E]       = atom->esph[i];
+    row[SAVED_D1]      = history[i][HISTORY_D1];
+    row[SAVED_D2]      = history[i][HISTORY_D2];
+    row[SAVED_SPAN]    = history[i][HISTORY_SPAN];
+    row[SAVED_ELAPSED] = history[i][HISTORY_ELAPSED];
+    row[SAVED_FLAG]    = 1.0;
   }
 }
 
@@ -757,17 +766,11 @@ SPHDI::SmoothingSolution FixDISPHH::solve_h(int i, const SolvePass &pass, ListCa
     divv[i] = curlv[i] = signal_velocity[i] = 0.0;
     balsara[i]                              = 1.0;
   }
-  const double rate = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
-  if (pass.in_setup) {    // no history, unless the run continues the saved state
-    dlnh_dt2[i] = continuing ? saved[i][SAVED_DLNH_DT2] : 0.0;
-  } else {
-    // a repeated solve of this step (after a rebuild) finds this step's rate in
-    // dlnh_dt already: the change is taken from the previous step's rate
-    const double previous = pass.repeated ? dlnh_dt[i] - dlnh_dt2[i] * update->dt : dlnh_dt[i];
-    // (solved only at the ends of its own steps: the first-order prediction)
-    dlnh_dt2[i] = integrator ? 0.0 : (rate - previous) / update->dt;
-  }
-  dlnh_dt[i] = rate;
+  // the history takes them once the step's solves are final (advance_history)
+  rate_now[i] = predict ? SPHDI::flow_rate_of_log_h(s, nngb, dyt_dt) : 0.0;
+  // (the Newton step where the residual is a tenth of the tolerance or more)
+  history[i][HISTORY_NEWTON] =
+      predict ? SPHDI::log_h_newton_step(s, NEWTON_STEP_RESIDUAL * tol * nngb) : 0.0;
   return s;
 }
 
@@ -891,13 +894,43 @@ int FixDISPHH::sums_per_atom() const
   return 3 + (visc.uses_balsara() ? 1 : 0) + (visc.time_dependent() ? 1 : 0);
 }
 
-/* the starting point of this step's solve: h moved along the flow with the rate
-   d ln h/dt of the last solve, extrapolated to the middle of the step with its
-   change since the solve before, so that a particle in a compression or expansion
-   starts near its solution (the linearised constraint: h^D yt stays constant,
-   d ln h/dt ~ (div v)/D). Only a starting point: the solve converges to the same
-   tolerance from it. The change is bounded by the margin of the neighbor list (a
-   larger one would gather up to the cap). */
+/* the history of the rate of h after this step's solves (one update per step,
+   whatever the passes of the solve): the particles solved now add their new rate.
+   The setup of a run starts it again (the rate alone), unless the run continues
+   the saved state, whose history setup_pre_force restored, and so does a
+   minimisation */
+void FixDISPHH::advance_history(int nlocal, bool in_setup)
+{
+  const GasTest gas = gas_test();
+  for (int i = 0; i < nlocal; i++) {
+    if (!gas(i) || (integrator && !integrator->is_active(i))) continue;
+    double *hist = history[i];
+    if (in_setup) {
+      if (!continuing) hist[HISTORY_D1] = hist[HISTORY_D2] = hist[HISTORY_SPAN] = 0.0;
+      dlnh_dt[i] = rate_now[i];
+    } else if (hist[HISTORY_ELAPSED] > 0.0) {
+      SPHDI::RateHistory r = rate_history(i);
+      r.advance(rate_now[i], hist[HISTORY_ELAPSED]);
+      dlnh_dt[i]         = r.rate;
+      hist[HISTORY_D1]   = r.d1;
+      hist[HISTORY_D2]   = r.d2;
+      hist[HISTORY_SPAN] = r.span;
+    } else
+      dlnh_dt[i] = rate_now[i];
+    hist[HISTORY_ELAPSED] = 0.0;
+  }
+}
+
+/* the starting point of this step's solve: h moved along the flow by the integral
+   over the step of the quadratic through the rates d ln h/dt of the particle's
+   last three solves (SPHDI::RateHistory: third order in the steps; over the
+   sub-steps of a particle that is not solved, on along the same quadratic), the
+   first step after a solve from the root its Newton step points to, so that a
+   particle in a compression or expansion starts near its solution (the
+   linearised constraint: h^D yt stays constant, d ln h/dt ~ (div v)/D). Only a
+   starting point: the solve converges to the same tolerance from it. The change
+   is bounded by the margin of the neighbor list (a larger one would gather up to
+   the cap). */
 void FixDISPHH::predict_h(int nlocal)
 {
   const double dt    = update->dt;
@@ -908,8 +941,12 @@ void FixDISPHH::predict_h(int nlocal)
 #  pragma omp parallel for schedule(static) num_threads(nthreads) if (nthreads > 1)
 #endif
   for (int i = 0; i < nlocal; i++)
-    if (gas(i) && h[i] > 0.0)    // the rate at the middle of the step (second order in dt)
-      h[i] = SPHDI::predicted_h(h[i], dlnh_dt[i], dlnh_dt2[i], dt, bound);
+    if (gas(i) && h[i] > 0.0) {
+      double *hist = history[i];
+      h[i] = SPHDI::predicted_h(h[i], rate_history(i), hist[HISTORY_NEWTON], hist[HISTORY_ELAPSED],
+                                dt, bound);
+      hist[HISTORY_ELAPSED] += dt;
+    }
 }
 
 void FixDISPHH::compute_sums()
@@ -957,7 +994,6 @@ void FixDISPHH::compute_sums()
         settings.max_displacement = 0.0;
       }
       if (integrator) build_active_rows(nlocal);
-      settings.repeated        = growth > 0 || pass > 0;
       const double solve_start = MPI_Wtime();
       bigint local_sum[NSUM]   = {0, 0, 0, 0};
       double local_max[NMAX]   = {0.0, 0.0, 0.0, 0.0, -1.0e300};
@@ -1049,6 +1085,7 @@ void FixDISPHH::compute_sums()
     grow_limit(max_of[H_NEEDED]);
     reneighbor_now();
   }
+  advance_history(nlocal, settings.in_setup);
   hmax_now = max_of[HMAX];
   // the ghost cutoff grows at the next step's exchange of atoms when the largest
   // h has less than sqrt(hgrow) of room left (h changes little in one step)
@@ -1086,6 +1123,10 @@ void FixDISPHH::compute_sums()
   mean_iterations = ngas > 0 ? static_cast<double>(sum_of[ITERATIONS]) / ngas : 0.0;
   iterations_run += mean_iterations;
   solves_run++;
+  if (update->setupflag) {
+    iterations_setup += mean_iterations;
+    solves_setup++;
+  }
   if (cflcheck > 0.0) check_time_step(-max_of[MINUS_COURANT]);
   check_conditioning(max_of[KAPPA], sum_of[ILLCONDITIONED]);
 
@@ -1226,11 +1267,16 @@ void FixDISPHH::post_run()
     utils::logmesg(lmp,
                    "Fix disph/h: {:.4g} neighbor-list entries and {:.4g} interacting pairs per "
                    "particle (last force evaluation), {} list builds, {:.4g} h iterations per "
-                   "particle and solve in {} solves, {:.0f} list rows searched; ghost cutoff 2 "
-                   "hcap = {:.6g} (grown {} times in this run, {} of them within a step)\n",
+                   "particle and solve in {} solves ({:.4g} in the {} solves of its steps, "
+                   "the set-up's left out), {:.0f} list rows searched; ghost cutoff 2 hcap = "
+                   "{:.6g} (grown {} times in this run, {} of them within a step)\n",
                    total[2] > 0.0 ? total[0] / total[2] : 0.0, total[1] / ngas, builds,
-                   solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run, total[3],
-                   Kernel::support * hcap, limit_growths, immediate_growths);
+                   solves_run > 0 ? iterations_run / solves_run : 0.0, solves_run,
+                   solves_run > solves_setup
+                       ? (iterations_run - iterations_setup) / (solves_run - solves_setup)
+                       : 0.0,
+                   solves_run - solves_setup, total[3], Kernel::support * hcap, limit_growths,
+                   immediate_growths);
   if (cfl_violations > 1 && comm->me == 0)
     error->warning(FLERR,
                    "Fix disph/h: the time step exceeded cflcheck times the Courant limit "
@@ -1313,7 +1359,8 @@ void FixDISPHH::grow_owned(int n)
   if (n <= nmax_owned) return;
   nmax_owned = std::max(n, std::min(atom->nmax, n + n / 8 + 64));
   memory->grow(dlnh_dt, nmax_owned, "disph/h:dlnh_dt");
-  memory->grow(dlnh_dt2, nmax_owned, "disph/h:dlnh_dt2");
+  memory->grow(history, nmax_owned, NHISTORY, "disph/h:history");
+  rate_now.resize(nmax_owned);
   memory->grow(divv_prev, nmax_owned, "disph/h:divv_prev");
   memory->grow(saved, nmax_owned, NSAVED, "disph/h:saved");
 }
@@ -1324,18 +1371,19 @@ void FixDISPHH::set_arrays(int i)
 {
   grow_owned(i + 1);
   h[i]       = 0.0;
-  dlnh_dt[i] = dlnh_dt2[i] = 0.0;
-  alpha[i]                 = ALPHA_UNSET;
-  divv_prev[i]             = 0.0;
-  saved[i][SAVED_FLAG]     = 0.0;
+  dlnh_dt[i] = 0.0;
+  for (int k = 0; k < NHISTORY; k++) history[i][k] = 0.0;
+  alpha[i]             = ALPHA_UNSET;
+  divv_prev[i]         = 0.0;
+  saved[i][SAVED_FLAG] = 0.0;
 }
 
 void FixDISPHH::copy_arrays(int i, int j, int)
 {
   grow_owned(std::max(i, j) + 1);
-  h[j]         = h[i];
-  dlnh_dt[j]   = dlnh_dt[i];
-  dlnh_dt2[j]  = dlnh_dt2[i];
+  h[j]       = h[i];
+  dlnh_dt[j] = dlnh_dt[i];
+  for (int k = 0; k < NHISTORY; k++) history[j][k] = history[i][k];
   alpha[j]     = alpha[i];
   divv_prev[j] = divv_prev[i];
   for (int k = 0; k < NSAVED; k++) saved[j][k] = saved[i][k];
@@ -1347,13 +1395,15 @@ int FixDISPHH::pack_exchange(int i, double *buf)
 {
   buf[0] = h[i];
   buf[1] = dlnh_dt[i];
-  buf[2] = dlnh_dt2[i];
-  buf[3] = alpha[i];
-  buf[4] = divv_prev[i];
-  buf[5] = saved[i][SAVED_FLAG];
-  if (buf[5] != 1.0) return NEXCHANGE;
-  for (int k = 0; k < SAVED_FLAG; k++) buf[NEXCHANGE + k] = saved[i][k];
-  return NEXCHANGE + SAVED_FLAG;
+  buf[2] = alpha[i];
+  buf[3] = divv_prev[i];
+  buf[4] = saved[i][SAVED_FLAG];
+  for (int k = 0; k < NHISTORY; k++) buf[5 + k] = history[i][k];
+  if (buf[4] != 1.0) return NEXCHANGE;
+  int m = NEXCHANGE;
+  for (int k = 0; k < NSAVED; k++)
+    if (k != SAVED_FLAG) buf[m++] = saved[i][k];
+  return m;
 }
 
 int FixDISPHH::unpack_exchange(int nlocal, double *buf)
@@ -1361,13 +1411,15 @@ int FixDISPHH::unpack_exchange(int nlocal, double *buf)
   grow_owned(nlocal + 1);
   h[nlocal]                 = buf[0];
   dlnh_dt[nlocal]           = buf[1];
-  dlnh_dt2[nlocal]          = buf[2];
-  alpha[nlocal]             = buf[3];
-  divv_prev[nlocal]         = buf[4];
-  saved[nlocal][SAVED_FLAG] = buf[5];
-  if (buf[5] != 1.0) return NEXCHANGE;
-  for (int k = 0; k < SAVED_FLAG; k++) saved[nlocal][k] = buf[NEXCHANGE + k];
-  return NEXCHANGE + SAVED_FLAG;
+  alpha[nlocal]             = buf[2];
+  divv_prev[nlocal]         = buf[3];
+  saved[nlocal][SAVED_FLAG] = buf[4];
+  for (int k = 0; k < NHISTORY; k++) history[nlocal][k] = buf[5 + k];
+  if (buf[4] != 1.0) return NEXCHANGE;
+  int m = NEXCHANGE;
+  for (int k = 0; k < NSAVED; k++)
+    if (k != SAVED_FLAG) saved[nlocal][k] = buf[m++];
+  return m;
 }
 
 // h, the saved state, alpha (the setup recomputes the div v the switch keeps)
@@ -1389,12 +1441,16 @@ void FixDISPHH::unpack_restart(int nlocal, int nth)
   for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
   const int count = static_cast<int>(extra[nlocal][m]);
   h[nlocal]       = extra[nlocal][m + 1];
-  dlnh_dt[nlocal] = dlnh_dt2[nlocal] = 0.0;    // the setup computes them (or takes the saved one)
-  saved[nlocal][SAVED_FLAG]          = 0.0;
-  if (count >= 2 + NSAVED)
-    for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
-  alpha[nlocal]     = count == NRESTART ? extra[nlocal][m + 2 + NSAVED] : ALPHA_UNSET;
-  divv_prev[nlocal] = 0.0;
+  dlnh_dt[nlocal] = 0.0;    // the setup computes it (and takes the history from the saved state)
+  for (int k = 0; k < NHISTORY; k++) history[nlocal][k] = 0.0;
+  for (int k = 0; k < NSAVED; k++) saved[nlocal][k] = 0.0;
+  // the saved state of this version, or of the one before the history (its first
+  // 13 values, then alpha), or of the one before alpha (those 13 only)
+  const int nsaved = count == NRESTART ? NSAVED : count >= 2 + SAVED_FLAG + 1 ? SAVED_FLAG + 1 : 0;
+  for (int k = 0; k < nsaved; k++) saved[nlocal][k] = extra[nlocal][m + 2 + k];
+  const bool with_alpha = count == NRESTART || count == NRESTART_BEFORE_HISTORY;
+  alpha[nlocal]         = with_alpha ? extra[nlocal][m + 2 + nsaved] : ALPHA_UNSET;
+  divv_prev[nlocal]     = 0.0;
 }
 
 int FixDISPHH::size_restart(int)
