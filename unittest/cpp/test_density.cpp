@@ -282,6 +282,17 @@ TEST(Density, PredictedStartFollowsAHomologousCompression)
   EXPECT_EQ(flow_rate_of_log_h(held, NNGB, dyt_dt), 0.0);
 }
 
+// errors of the prediction at steps dt and dt / 2: the present one falls by 2^4
+// (order three), the version before by 2^3 (order two), within 2 width and width,
+// and the present one is below `below` times the one before at dt
+static void expect_third_against_second_order(double coarse, double fine, double old_coarse,
+                                              double old_fine, double width, double below)
+{
+  EXPECT_NEAR(coarse / fine, 16.0, 2.0 * width);
+  EXPECT_NEAR(old_coarse / old_fine, 8.0, width);
+  EXPECT_LT(coarse, below * old_coarse);
+}
+
 // the history of the rate: in a homologous expansion x = a(t) x0 with a = 1 + t, h
 // follows a, ln h = ln a, its rate 1/a. Given the rates at the solves, the predicted
 // change of ln h over the next step is off by O(dt^4) (order 3: halving the steps
@@ -313,11 +324,7 @@ TEST(Density, PredictionOfLogHIsOfOrderThree)
   };
   double old_coarse, old_fine;
   const double coarse = errors(0.01, old_coarse), fine = errors(0.005, old_fine);
-  EXPECT_GT(coarse / fine, 14.0);
-  EXPECT_LT(coarse / fine, 18.0);
-  EXPECT_GT(old_coarse / old_fine, 7.0);
-  EXPECT_LT(old_coarse / old_fine, 9.0);
-  EXPECT_LT(coarse, 0.1 * old_coarse);
+  expect_third_against_second_order(coarse, fine, old_coarse, old_fine, 1.0, 0.1);
 
   // a long step predicted in parts (a particle that is not solved for a while)
   // moves ln h by the integral over the whole: the parts add up to round-off
@@ -381,11 +388,7 @@ TEST(Density, PredictedHOfAnExpandingLatticeIsOfOrderThree)
   };
   double old_coarse, old_fine;
   const double coarse = errors(0.02, old_coarse), fine = errors(0.01, old_fine);
-  EXPECT_GT(coarse / fine, 13.0);
-  EXPECT_LT(coarse / fine, 19.0);
-  EXPECT_GT(old_coarse / old_fine, 6.5);
-  EXPECT_LT(old_coarse / old_fine, 9.5);
-  EXPECT_LT(coarse, 0.2 * old_coarse);
+  expect_third_against_second_order(coarse, fine, old_coarse, old_fine, 1.5, 0.2);
 }
 
 // the Newton step past the accepted h points to the root: from an h accepted inside
